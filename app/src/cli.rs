@@ -1,0 +1,320 @@
+//! Subcommands: `check`, `modes`, `static`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use serde_json::{Value, json};
+use whirl_solver::analysis::{self, ModeOptions, Modes};
+use whirl_solver::assembly::System;
+use whirl_solver::model::{FeModel, load_file};
+use whirl_solver::units::{SpeedUnit, parse_speed};
+
+/// Whirl: rotordynamics — complex modes, whirl, critical speeds.
+#[derive(Parser)]
+#[command(name = "whirl", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a model and print its rotor summary (mass, CG, Ip, Id).
+    Check {
+        /// Model file (whirl/1 TOML).
+        model: PathBuf,
+    },
+    /// Complex modes at one speed: frequencies, damping, whirl labels, energy shares.
+    Modes {
+        /// Model file (whirl/1 TOML).
+        model: PathBuf,
+        /// Reference speed with a unit: 4000rpm, 66.7Hz, 418.9rad/s.
+        #[arg(long, default_value = "0rpm")]
+        speed: String,
+        /// Number of modes (lowest ω_d first); `all` for every mode.
+        #[arg(long, default_value = "12")]
+        count: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Unit for frequencies in the table: rpm, Hz or rad/s.
+        #[arg(long, default_value = "rad/s")]
+        unit: String,
+    },
+    /// Static deflection under gravity and the bearing reactions.
+    Static {
+        /// Model file (whirl/1 TOML).
+        model: PathBuf,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A failure with its exit status.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+fn user(message: impl Into<String>) -> Failure {
+    Failure {
+        code: 2,
+        message: message.into(),
+    }
+}
+
+fn solver(message: impl std::fmt::Display) -> Failure {
+    Failure {
+        code: 1,
+        message: format!("error: {message}"),
+    }
+}
+
+/// Parses the command line and runs it.
+pub fn run() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    let result = match cli.command {
+        Command::Check { model } => check(&model),
+        Command::Modes {
+            model,
+            speed,
+            count,
+            json,
+            unit,
+        } => modes(&model, &speed, &count, json, &unit),
+        Command::Static { model, json } => statics(&model, json),
+    };
+    match result {
+        Ok(text) => {
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(f) => {
+            eprintln!("{}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<(FeModel, System), Failure> {
+    let (_, model) = load_file(path).map_err(|e| user(e.to_string()))?;
+    let system = System::assemble(&model);
+    Ok((model, system))
+}
+
+fn check(path: &Path) -> Result<String, Failure> {
+    let (model, system) = load(path)?;
+    let mut out = format!(
+        "{}: ok — {} nodes, {} DOFs ({} free), {} rotors, {} bearings, {} frame elements\n",
+        path.display(),
+        model.nodes.len(),
+        system.dofs.n_full,
+        system.dofs.n(),
+        model.rotors.len(),
+        model.bearings.len(),
+        model.frames.len()
+    );
+    if !model.title.is_empty() {
+        out += &format!("title: {}\n", model.title);
+    }
+    out += "\nROTOR SUMMARY\n";
+    out += &format!(
+        "{:<16} {:>11} {:>28} {:>12} {:>12} {:>8} {:>6} {:>8}\n",
+        "rotor",
+        "mass [kg]",
+        "CG (x, y, z) [m]",
+        "Ip [kg m2]",
+        "Id [kg m2]",
+        "L [m]",
+        "elems",
+        "ratio"
+    );
+    for s in analysis::rotor_summaries(&model, &system) {
+        out += &format!(
+            "{:<16} {:>11.4} {:>28} {:>12.5e} {:>12.5e} {:>8.4} {:>6} {:>8.4}\n",
+            s.name,
+            s.mass,
+            format!("({:.4}, {:.4}, {:.4})", s.cg[0], s.cg[1], s.cg[2]),
+            s.ip,
+            s.id,
+            s.length,
+            s.elements,
+            s.speed.0
+        );
+    }
+    Ok(out.trim_end().to_owned())
+}
+
+fn parse_count(s: &str) -> Result<Option<usize>, Failure> {
+    if s == "all" {
+        return Ok(None);
+    }
+    match s.parse::<usize>() {
+        Ok(0) | Err(_) => Err(user(format!(
+            "error: --count '{s}' must be a positive whole number or 'all'"
+        ))),
+        Ok(n) => Ok(Some(n)),
+    }
+}
+
+fn modes(path: &Path, speed: &str, count: &str, json: bool, unit: &str) -> Result<String, Failure> {
+    let omega = parse_speed(speed).map_err(|e| user(format!("error: --speed: {e}")))?;
+    let count = parse_count(count)?;
+    let unit = SpeedUnit::parse(unit)
+        .ok_or_else(|| user(format!("error: --unit '{unit}': use rpm, Hz or rad/s")))?;
+    let (model, system) = load(path)?;
+    let opts = ModeOptions {
+        count,
+        ..ModeOptions::default()
+    };
+    let result = analysis::modes(&model, &system, omega, &opts).map_err(solver)?;
+    if json {
+        return Ok(modes_json(&model, &result).to_string());
+    }
+    Ok(modes_table(&model, &result, unit))
+}
+
+fn energy_json(model: &FeModel, m: &analysis::Mode) -> Value {
+    let mut e = serde_json::Map::new();
+    for (r, share) in model.rotors.iter().zip(&m.energy.rotors) {
+        e.insert(r.name.clone(), json!(share));
+    }
+    e.insert("stator".into(), json!(m.energy.stator));
+    Value::Object(e)
+}
+
+/// The `modes --json` contract: `{"speed_rad_s", "modes": [{"wd_rad_s", "wn_rad_s", "zeta",
+/// "log_dec", "whirl", "residual", "energy": {...}}]}`, plus a few extra fields.
+fn modes_json(model: &FeModel, r: &Modes) -> Value {
+    let modes: Vec<Value> = r
+        .modes
+        .iter()
+        .map(|m| {
+            json!({
+                "wd_rad_s": m.wd,
+                "wn_rad_s": m.wn,
+                "zeta": m.zeta,
+                "log_dec": m.log_dec,
+                "whirl": m.whirl.as_str(),
+                "residual": m.residual,
+                "energy": energy_json(model, m),
+                "rigid_body": m.rigid_body,
+                "sigma": m.lambda.re,
+            })
+        })
+        .collect();
+    json!({
+        "speed_rad_s": r.omega_ref,
+        "modes": modes,
+        "clamped_bearings": r.clamped_bearings,
+    })
+}
+
+fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
+    let mut out = format!(
+        "COMPLEX MODES at {:.4} rad/s = {:.2} rpm\n{:>4} {:>14} {:>14} {:>10} {:>10} {:>5} {:>10}  energy\n",
+        r.omega_ref,
+        SpeedUnit::Rpm.from_rad_s(r.omega_ref),
+        "mode",
+        format!("wd [{unit}]"),
+        format!("wn [{unit}]"),
+        "zeta",
+        "log dec",
+        "whirl",
+        "residual"
+    );
+    for (i, m) in r.modes.iter().enumerate() {
+        let mut shares: Vec<String> = model
+            .rotors
+            .iter()
+            .zip(&m.energy.rotors)
+            .map(|(ro, s)| format!("{} {:.1}%", ro.name, 100.0 * s))
+            .collect();
+        if !model.frames.is_empty() || !model.springs.is_empty() || m.energy.stator > 0.0 {
+            shares.push(format!("stator {:.1}%", 100.0 * m.energy.stator));
+        }
+        out += &format!(
+            "{:>4} {:>14.4} {:>14.4} {:>10.5} {:>10.5} {:>5} {:>10.2e}  {}{}\n",
+            i + 1,
+            unit.from_rad_s(m.wd),
+            unit.from_rad_s(m.wn),
+            m.zeta,
+            m.log_dec,
+            m.whirl.as_str(),
+            m.residual,
+            shares.join(", "),
+            if m.rigid_body { "  (rigid body)" } else { "" }
+        );
+    }
+    let worst = r.max_residual();
+    if worst > ModeOptions::default().residual_warning {
+        out += &format!("warning: poor eigen residual {worst:.2e}; results may be inaccurate\n");
+    }
+    if !r.clamped_bearings.is_empty() {
+        out += &format!(
+            "note: speed outside the coefficient table of {}; end values used\n",
+            r.clamped_bearings.join(", ")
+        );
+    }
+    out.trim_end().to_owned()
+}
+
+fn statics(path: &Path, json: bool) -> Result<String, Failure> {
+    let (model, system) = load(path)?;
+    let r = analysis::static_gravity(&model, &system).map_err(solver)?;
+    if json {
+        let nodes: Vec<Value> = model
+            .nodes
+            .iter()
+            .zip(&r.displacement)
+            .map(|(n, d)| json!({"node": n.name, "displacement": d}))
+            .collect();
+        let reactions: Vec<Value> = r
+            .reactions
+            .iter()
+            .map(|b| json!({"bearing": b.name, "force_n": b.force, "moment_nm": b.moment}))
+            .collect();
+        return Ok(
+            json!({"gravity_m_s2": model.gravity, "nodes": nodes, "reactions": reactions})
+                .to_string(),
+        );
+    }
+    let mut out = format!(
+        "STATIC DEFLECTION under gravity ({}, {}, {}) m/s²\n{:<16} {:>12} {:>12} {:>12}\n",
+        model.gravity[0],
+        model.gravity[1],
+        model.gravity[2],
+        "node",
+        "ux [mm]",
+        "uy [mm]",
+        "uz [mm]"
+    );
+    for (n, d) in model.nodes.iter().zip(&r.displacement) {
+        out += &format!(
+            "{:<16} {:>12.5} {:>12.5} {:>12.5}\n",
+            n.name,
+            d[0] * 1e3,
+            d[1] * 1e3,
+            d[2] * 1e3
+        );
+    }
+    out += &format!(
+        "\nBEARING REACTIONS (force on the rotor)\n{:<16} {:>12} {:>12} {:>12}\n",
+        "bearing", "Fx [N]", "Fy [N]", "Fz [N]"
+    );
+    for b in &r.reactions {
+        out += &format!(
+            "{:<16} {:>12.3} {:>12.3} {:>12.3}\n",
+            b.name, b.force[0], b.force[1], b.force[2]
+        );
+    }
+    Ok(out.trim_end().to_owned())
+}

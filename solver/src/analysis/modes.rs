@@ -1,0 +1,497 @@
+//! Complex modes at one speed (SPEC §3) with whirl labels and energy shares (SPEC §4).
+
+use faer::{Mat, c64};
+
+use crate::assembly::{SpeedMatrices, System, dense};
+use crate::eigen::{self, EigenError, Pencil, StatePair};
+use crate::model::FeModel;
+
+/// Whirl / mode-type label (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Whirl {
+    /// Backward whirl at every significant rotor node.
+    Bw,
+    /// Partly backward.
+    Bp,
+    /// Forward whirl at every significant rotor node.
+    Fw,
+    /// Partly forward.
+    Fp,
+    /// Mixed: some nodes forward, some backward.
+    Mx,
+    /// Axial.
+    Ax,
+    /// Torsional.
+    Tr,
+    /// Planar lateral.
+    Ln,
+}
+
+impl Whirl {
+    /// The two-letter label.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Whirl::Bw => "BW",
+            Whirl::Bp => "BP",
+            Whirl::Fw => "FW",
+            Whirl::Fp => "FP",
+            Whirl::Mx => "MX",
+            Whirl::Ax => "AX",
+            Whirl::Tr => "TR",
+            Whirl::Ln => "LN",
+        }
+    }
+
+    /// Whether the label is a lateral one (not AX or TR).
+    pub fn is_lateral(self) -> bool {
+        !matches!(self, Whirl::Ax | Whirl::Tr)
+    }
+}
+
+impl std::fmt::Display for Whirl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Kinetic-energy shares of a mode (each set sums to 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyShares {
+    /// Share in each rotor, in model order.
+    pub rotors: Vec<f64>,
+    /// Share in the stator.
+    pub stator: f64,
+    /// Share in rotor lateral motion and all stator motion.
+    pub lateral: f64,
+    /// Share in rotor axial motion (along each rotor's axis).
+    pub axial: f64,
+    /// Share in rotor torsion (rotation about each rotor's axis).
+    pub torsional: f64,
+}
+
+/// Orbit of one rotor node in a mode (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orbit {
+    /// Node index.
+    pub node: usize,
+    /// Forward radius ½|a + ib|.
+    pub r_forward: f64,
+    /// Backward radius ½|a − ib|.
+    pub r_backward: f64,
+}
+
+impl Orbit {
+    /// Whirl ratio w = (r_b − r_f)/(r_b + r_f): negative forward, positive backward.
+    pub fn ratio(&self) -> f64 {
+        let s = self.r_backward + self.r_forward;
+        if s > 0.0 {
+            (self.r_backward - self.r_forward) / s
+        } else {
+            0.0
+        }
+    }
+
+    /// Semi-major axis.
+    pub fn major(&self) -> f64 {
+        self.r_forward + self.r_backward
+    }
+
+    /// Semi-minor axis.
+    pub fn minor(&self) -> f64 {
+        (self.r_forward - self.r_backward).abs()
+    }
+}
+
+/// One complex mode.
+#[derive(Debug, Clone)]
+pub struct Mode {
+    /// Eigenvalue λ = σ + iω_d, 1/s.
+    pub lambda: c64,
+    /// Damped natural frequency ω_d, rad/s.
+    pub wd: f64,
+    /// Natural frequency |λ|, rad/s.
+    pub wn: f64,
+    /// Damping ratio −σ/|λ|.
+    pub zeta: f64,
+    /// Logarithmic decrement −2πσ/ω_d (0 when ω_d = 0).
+    pub log_dec: f64,
+    /// A rigid-body mode (λ = 0).
+    pub rigid_body: bool,
+    /// Whirl / type label.
+    pub whirl: Whirl,
+    /// Orbits of the rotor nodes.
+    pub orbits: Vec<Orbit>,
+    /// Kinetic-energy shares.
+    pub energy: EnergyShares,
+    /// ‖(λ²M + λC̃ + K̃)φ‖ / (‖K̃‖_F·‖φ‖).
+    pub residual: f64,
+    /// Mode shape on every node (ux uy uz rx ry rz), largest translation 1.
+    pub shape: Vec<[c64; 6]>,
+    /// Right eigenvector of the scaled state pencil (for tracking and modal response).
+    pub right: Vec<c64>,
+    /// Left eigenvector of the scaled state pencil, ψᴴBφ = 1.
+    pub left: Vec<c64>,
+}
+
+/// Options of [`modes`].
+#[derive(Debug, Clone)]
+pub struct ModeOptions {
+    /// Keep only the lowest `count` modes (by ω_d), or all.
+    pub count: Option<usize>,
+    /// Orbits smaller than this fraction of the largest are ignored for labels (SPEC §4).
+    pub orbit_fraction: f64,
+    /// A residual above this is reported as poor.
+    pub residual_warning: f64,
+}
+
+impl Default for ModeOptions {
+    fn default() -> Self {
+        Self {
+            count: None,
+            orbit_fraction: 1e-6,
+            residual_warning: 1e-8,
+        }
+    }
+}
+
+/// The complex modes at one speed.
+#[derive(Debug, Clone)]
+pub struct Modes {
+    /// Reference speed, rad/s.
+    pub omega_ref: f64,
+    /// Modes sorted by ω_d (rigid-body first).
+    pub modes: Vec<Mode>,
+    /// Bearings read outside their speed table.
+    pub clamped_bearings: Vec<String>,
+    /// The frequency scale of the state pencil, rad/s.
+    pub scale: f64,
+}
+
+impl Modes {
+    /// The largest residual of any mode.
+    pub fn max_residual(&self) -> f64 {
+        self.modes.iter().map(|m| m.residual).fold(0.0, f64::max)
+    }
+}
+
+/// Analysis errors.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    /// From the eigensolver.
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
+    /// Nothing to solve.
+    #[error("the model has no free degrees of freedom")]
+    NoDofs,
+    /// A speed that is not finite.
+    #[error("speed {0} rad/s is not a finite number")]
+    BadSpeed(f64),
+    /// Static analysis with a load the supports cannot carry.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// Complex modes of an assembled model at reference speed `omega_ref` (rad/s), dense path.
+pub fn modes(
+    model: &FeModel,
+    system: &System,
+    omega_ref: f64,
+    opts: &ModeOptions,
+) -> Result<Modes, SolveError> {
+    if !omega_ref.is_finite() {
+        return Err(SolveError::BadSpeed(omega_ref));
+    }
+    let n = system.dofs.n();
+    if n == 0 {
+        return Err(SolveError::NoDofs);
+    }
+    if n > eigen::MAX_DENSE_DOFS {
+        return Err(EigenError::TooLarge(n).into());
+    }
+    let sm = system.at_speed(omega_ref);
+    let (m, c, k) = (dense(&sm.m), dense(&sm.c), dense(&sm.k));
+    let scale = eigen::frequency_scale(&m, &k);
+    let pencil = Pencil::new(&m, &c, &k, scale);
+    let pairs = eigen::dense_eigenpairs(&pencil)?;
+
+    let k_norm = k.norm_l2().max(f64::MIN_POSITIVE);
+    let rigid_tol = 1e-6 * scale;
+    let mut out: Vec<Mode> = Vec::new();
+    for p in pairs.into_iter().filter(|p| p.lambda.norm() > rigid_tol) {
+        let q: Vec<c64> = p.right[..n].to_vec();
+        out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
+    }
+    for (q, right, left) in rigid_body_modes(&m, &k) {
+        let p = StatePair {
+            lambda: c64::new(0.0, 0.0),
+            right,
+            left,
+        };
+        let mut mode = make_mode(model, system, &sm, p, q, k_norm, opts);
+        mode.rigid_body = true;
+        out.push(mode);
+    }
+    out.sort_by(|a, b| a.wd.total_cmp(&b.wd).then(a.wn.total_cmp(&b.wn)));
+    if let Some(cn) = opts.count {
+        out.truncate(cn);
+    }
+    Ok(Modes {
+        omega_ref,
+        modes: out,
+        clamped_bearings: sm.clamped_bearings,
+        scale,
+    })
+}
+
+/// Rigid-body modes: the null space of K̃ (λ = 0 ⇔ K̃q = 0), in the basis that diagonalises
+/// the mass so that axial, torsional and lateral rigid motions come out separately.
+///
+/// λ = 0 is a defective eigenvalue of the state pencil (a Jordan block), so there is no left
+/// eigenvector with ψᴴBφ ≠ 0; the returned left vector is the dual [q/|q|²; 0], which is what
+/// mode tracking needs to recognise the same rigid motion at the next speed.
+fn rigid_body_modes(m: &Mat<f64>, k: &Mat<f64>) -> Vec<(Vec<c64>, Vec<c64>, Vec<c64>)> {
+    let n = k.nrows();
+    let Ok(svd) = k.svd() else { return Vec::new() };
+    let s = svd.S().column_vector();
+    let smax = (0..n).map(|i| s[i]).fold(0.0, f64::max);
+    let null: Vec<usize> = (0..n).filter(|&i| s[i] <= 1e-10 * smax).collect();
+    if null.is_empty() {
+        return Vec::new();
+    }
+    let v = svd.V();
+    let basis = Mat::<f64>::from_fn(n, null.len(), |i, j| v[(i, null[j])]);
+    let mr = basis.transpose() * m * &basis;
+    let Ok(eig) = mr.self_adjoint_eigen(faer::Side::Lower) else {
+        return Vec::new();
+    };
+    let shapes = &basis * eig.U();
+    let state = |q: &[f64]| -> Vec<c64> {
+        let mut v = vec![c64::new(0.0, 0.0); 2 * n];
+        for i in 0..n {
+            v[i] = c64::new(q[i], 0.0);
+        }
+        v
+    };
+    (0..null.len())
+        .map(|j| {
+            let q: Vec<f64> = (0..n).map(|i| shapes[(i, j)]).collect();
+            let norm2: f64 = q.iter().map(|x| x * x).sum();
+            let right = state(&q);
+            let left = right.iter().map(|x| *x / norm2).collect();
+            (q.iter().map(|&x| c64::new(x, 0.0)).collect(), right, left)
+        })
+        .collect()
+}
+
+fn make_mode(
+    model: &FeModel,
+    system: &System,
+    sm: &SpeedMatrices,
+    p: StatePair,
+    q: Vec<c64>,
+    k_norm: f64,
+    opts: &ModeOptions,
+) -> Mode {
+    let lambda = p.lambda;
+    let residual = quadratic_residual(sm, lambda, &q, k_norm);
+    let mut full = system.dofs.expand(&q);
+    // Normalise: largest translation (or, if none, largest component) real and equal to 1.
+    let pick = |only_trans: bool| {
+        full.iter()
+            .enumerate()
+            .filter(|(i, _)| !only_trans || i % 6 < 3)
+            .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
+            .map(|(i, v)| (i, *v))
+    };
+    let (_, big) = pick(true)
+        .filter(|(_, v)| v.norm() > 0.0)
+        .or_else(|| pick(false))
+        .unwrap_or((0, c64::new(1.0, 0.0)));
+    let factor = if big.norm() > 0.0 {
+        c64::new(1.0, 0.0) / big
+    } else {
+        c64::new(1.0, 0.0)
+    };
+    for v in &mut full {
+        *v *= factor;
+    }
+    let right: Vec<c64> = p.right.iter().map(|v| *v * factor).collect();
+    let left: Vec<c64> = p.left.iter().map(|v| *v / factor.conj()).collect();
+
+    let energy = energy_shares(model, system, &full);
+    let orbits = orbits(model, &full);
+    let whirl = label(&orbits, &energy, opts.orbit_fraction);
+
+    let wd = lambda.im.max(0.0);
+    let wn = lambda.norm();
+    let zeta = if wn > 0.0 { -lambda.re / wn } else { 0.0 };
+    let log_dec = if wd > 0.0 {
+        -2.0 * std::f64::consts::PI * lambda.re / wd
+    } else {
+        0.0
+    };
+    let shape = full
+        .chunks(6)
+        .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
+        .collect();
+    Mode {
+        lambda,
+        wd,
+        wn,
+        zeta,
+        log_dec,
+        rigid_body: false,
+        whirl,
+        orbits,
+        energy,
+        residual,
+        shape,
+        right,
+        left,
+    }
+}
+
+/// ‖(λ²M + λC̃ + K̃)q‖ / (‖K̃‖_F·‖q‖).
+pub fn quadratic_residual(sm: &SpeedMatrices, lambda: c64, q: &[c64], k_norm: f64) -> f64 {
+    let n = q.len();
+    let mut r = vec![c64::new(0.0, 0.0); n];
+    let l2 = lambda * lambda;
+    for (mat, w) in [(&sm.m, l2), (&sm.c, lambda), (&sm.k, c64::new(1.0, 0.0))] {
+        let (cp, ri, v) = (mat.col_ptr(), mat.row_idx(), mat.val());
+        for j in 0..n {
+            let qj = q[j] * w;
+            for p in cp[j]..cp[j + 1] {
+                r[ri[p]] += qj * v[p];
+            }
+        }
+    }
+    let rn = r.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+    let qn = q.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+    if qn == 0.0 {
+        f64::INFINITY
+    } else {
+        rn / (k_norm * qn)
+    }
+}
+
+fn dot(a: [f64; 3], b: [c64; 3]) -> c64 {
+    b[0] * a[0] + b[1] * a[1] + b[2] * a[2]
+}
+
+/// Kinetic-energy shares from Re(q̄ᵢ (M q)ᵢ) on the full DOFs.
+fn energy_shares(model: &FeModel, system: &System, full: &[c64]) -> EnergyShares {
+    let mq = {
+        let mut out = vec![c64::new(0.0, 0.0); full.len()];
+        let a = &system.m_full;
+        let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+        for j in 0..full.len() {
+            for p in cp[j]..cp[j + 1] {
+                out[ri[p]] += full[j] * v[p];
+            }
+        }
+        out
+    };
+    let mut rotors = vec![0.0; model.rotors.len()];
+    let (mut stator, mut axial, mut torsional, mut lateral) = (0.0, 0.0, 0.0, 0.0);
+    for (ni, node) in model.nodes.iter().enumerate() {
+        let q = &full[ni * 6..ni * 6 + 6];
+        let f = &mq[ni * 6..ni * 6 + 6];
+        let e_of =
+            |x: &[c64], y: &[c64]| -> f64 { x.iter().zip(y).map(|(a, b)| (a.conj() * b).re).sum() };
+        let total = e_of(q, f);
+        match node.rotor {
+            Some(r) => {
+                rotors[r] += total;
+                // Split the node's motion into axial, torsional and lateral parts along e.
+                let e = model.rotors[r].frame.e;
+                let t = [q[0], q[1], q[2]];
+                let w = [q[3], q[4], q[5]];
+                let (ta, wa) = (dot(e, t), dot(e, w));
+                let ax: Vec<c64> = (0..3)
+                    .map(|i| ta * e[i])
+                    .chain((0..3).map(|_| c64::new(0.0, 0.0)))
+                    .collect();
+                let tr: Vec<c64> = (0..3)
+                    .map(|_| c64::new(0.0, 0.0))
+                    .chain((0..3).map(|i| wa * e[i]))
+                    .collect();
+                let ea = e_of(&ax, f);
+                let et = e_of(&tr, f);
+                axial += ea;
+                torsional += et;
+                lateral += total - ea - et;
+            }
+            None => {
+                stator += total;
+                lateral += total;
+            }
+        }
+    }
+    let sum = rotors.iter().sum::<f64>() + stator;
+    let norm = if sum.abs() > 0.0 { 1.0 / sum } else { 0.0 };
+    EnergyShares {
+        rotors: rotors.iter().map(|v| v * norm).collect(),
+        stator: stator * norm,
+        lateral: lateral * norm,
+        axial: axial * norm,
+        torsional: torsional * norm,
+    }
+}
+
+/// Orbits at every rotor node, from the translation in the rotor's lateral axes (a, b).
+fn orbits(model: &FeModel, full: &[c64]) -> Vec<Orbit> {
+    let mut out = Vec::new();
+    for (ri, r) in model.rotors.iter().enumerate() {
+        for &ni in &r.nodes {
+            debug_assert_eq!(model.nodes[ni].rotor, Some(ri));
+            let t = [full[ni * 6], full[ni * 6 + 1], full[ni * 6 + 2]];
+            let a = dot(r.frame.a, t);
+            let b = dot(r.frame.b, t);
+            let i = c64::new(0.0, 1.0);
+            out.push(Orbit {
+                node: ni,
+                r_forward: 0.5 * (a + i * b).norm(),
+                r_backward: 0.5 * (a - i * b).norm(),
+            });
+        }
+    }
+    out
+}
+
+/// The SPEC §4 label. Lateral orbits of a mode with (numerically) no lateral energy are
+/// round-off, so such modes are labelled by energy alone.
+fn label(orbits: &[Orbit], energy: &EnergyShares, fraction: f64) -> Whirl {
+    let rotor_lateral = energy.lateral - energy.stator;
+    let biggest = orbits.iter().map(Orbit::major).fold(0.0, f64::max);
+    if rotor_lateral > 1e-6 && biggest > 0.0 {
+        let (mut wp, mut wm) = (0.0f64, 0.0f64);
+        for o in orbits.iter().filter(|o| o.major() > fraction * biggest) {
+            let w = o.ratio();
+            wp = wp.max(w);
+            wm = wm.max(-w);
+        }
+        let small = 0.005;
+        if wp > 0.8 && wm < small {
+            return Whirl::Bw;
+        }
+        if wp > 0.1 && wm < small {
+            return Whirl::Bp;
+        }
+        if wm > 0.8 && wp < small {
+            return Whirl::Fw;
+        }
+        if wm > 0.1 && wp < small {
+            return Whirl::Fp;
+        }
+        if wp > small && wm > small && (wp > 0.1 || wm > 0.1) {
+            return Whirl::Mx;
+        }
+    }
+    if energy.axial >= energy.torsional && energy.axial >= energy.lateral {
+        Whirl::Ax
+    } else if energy.torsional >= energy.lateral {
+        Whirl::Tr
+    } else {
+        Whirl::Ln
+    }
+}

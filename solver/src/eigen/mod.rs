@@ -1,0 +1,233 @@
+//! Eigensolvers for the quadratic problem (λ²M + λC + K)q = 0 through its state-space pencil.
+//!
+//! The pencil is A x = λ̂ B x with x = [q; λ̂q], λ = s·λ̂,
+//! A = [[0, I], [−K/s², −C/s]], B = [[I, 0], [0, M]]. The frequency scale s balances the
+//! blocks (s² ≈ ‖K‖/‖M‖); M is never inverted, so a singular M only adds infinite
+//! eigenvalues, which are dropped.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::gevd;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Mat, Par, c64};
+
+/// Errors of the eigensolvers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EigenError {
+    /// The QZ iteration did not converge.
+    #[error("the eigenvalue iteration did not converge")]
+    NoConvergence,
+    /// The problem is larger than the dense path accepts.
+    #[error("{0} DOFs is too many for the dense eigensolver (at most {MAX_DENSE_DOFS})")]
+    TooLarge(usize),
+}
+
+/// The dense path refuses larger problems (its memory grows with (2n)²).
+pub const MAX_DENSE_DOFS: usize = 4000;
+
+/// One eigenpair of the state pencil.
+#[derive(Debug, Clone)]
+pub struct StatePair {
+    /// Eigenvalue λ (unscaled, 1/s).
+    pub lambda: c64,
+    /// Right eigenvector of the scaled pencil (length 2n).
+    pub right: Vec<c64>,
+    /// Left eigenvector of the scaled pencil, ψᴴA = λ̂ψᴴB, normalised so that ψᴴBφ = 1.
+    pub left: Vec<c64>,
+}
+
+/// The state pencil of a quadratic problem.
+pub struct Pencil {
+    /// A.
+    pub a: Mat<f64>,
+    /// B.
+    pub b: Mat<f64>,
+    /// Frequency scale s, rad/s.
+    pub scale: f64,
+}
+
+/// A frequency scale s with s² = ‖K‖_F/‖M‖_F (1 if either vanishes).
+pub fn frequency_scale(m: &Mat<f64>, k: &Mat<f64>) -> f64 {
+    let (nm, nk) = (m.norm_l2(), k.norm_l2());
+    if nm > 0.0 && nk > 0.0 {
+        (nk / nm).sqrt()
+    } else {
+        1.0
+    }
+}
+
+impl Pencil {
+    /// Builds the pencil with frequency scale `scale`.
+    pub fn new(m: &Mat<f64>, c: &Mat<f64>, k: &Mat<f64>, scale: f64) -> Self {
+        let n = m.nrows();
+        let mut a = Mat::zeros(2 * n, 2 * n);
+        let mut b = Mat::zeros(2 * n, 2 * n);
+        let (s1, s2) = (1.0 / scale, 1.0 / (scale * scale));
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            b[(i, i)] = 1.0;
+            for j in 0..n {
+                a[(n + i, j)] = -k[(i, j)] * s2;
+                a[(n + i, n + j)] = -c[(i, j)] * s1;
+                b[(n + i, n + j)] = m[(i, j)];
+            }
+        }
+        Self { a, b, scale }
+    }
+
+    /// ψᴴ B φ.
+    pub fn b_product(&self, psi: &[c64], phi: &[c64]) -> c64 {
+        let n = psi.len();
+        let mut s = c64::new(0.0, 0.0);
+        for i in 0..n {
+            let mut bp = c64::new(0.0, 0.0);
+            for j in 0..n {
+                let v = self.b[(i, j)];
+                if v != 0.0 {
+                    bp += phi[j] * v;
+                }
+            }
+            s += psi[i].conj() * bp;
+        }
+        s
+    }
+}
+
+/// QZ parameters: the unblocked (classic double-shift) QZ. faer 0.24's blocked QZ with
+/// aggressive early deflation overflows an index on pencils with many repeated eigenvalues
+/// (isotropic rotors at rest), so it is switched off; for the dense sizes accepted here the
+/// unblocked sweep costs the same order of work.
+fn qz_params() -> gevd::GevdParams {
+    let mut p = <gevd::GevdParams as faer::Auto<f64>>::auto();
+    p.schur.blocking_threshold = usize::MAX;
+    p
+}
+
+/// All finite eigenpairs of the pencil with Im λ ≥ 0 (one of each conjugate pair), with
+/// left eigenvectors biorthonormalised within clusters of repeated eigenvalues.
+pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
+    let n2 = p.a.nrows();
+    if n2 / 2 > MAX_DENSE_DOFS {
+        return Err(EigenError::TooLarge(n2 / 2));
+    }
+    let mut a = p.a.clone();
+    let mut b = p.b.clone();
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n2);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n2);
+    let mut beta = faer::diag::Diag::<f64>::zeros(n2);
+    let mut ul = Mat::<f64>::zeros(n2, n2);
+    let mut ur = Mat::<f64>::zeros(n2, n2);
+    let par = Par::Seq;
+    let scratch = gevd::gevd_scratch::<f64>(
+        n2,
+        faer::linalg::evd::ComputeEigenvectors::Yes,
+        faer::linalg::evd::ComputeEigenvectors::Yes,
+        par,
+        Default::default(),
+    );
+    let mut mem = MemBuffer::new(scratch);
+    gevd::gevd_real(
+        a.as_mut(),
+        b.as_mut(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        beta.as_mut(),
+        Some(ul.as_mut()),
+        Some(ur.as_mut()),
+        par,
+        MemStack::new(&mut mem),
+        qz_params().into(),
+    )
+    .map_err(|_| EigenError::NoConvergence)?;
+
+    let mut pairs = Vec::new();
+    let mut j = 0;
+    while j < n2 {
+        let (re, im, be) = (s_re[j], s_im[j], beta[j]);
+        let complex = im != 0.0 && j + 1 < n2;
+        let finite = be.abs() > 1e-13 * (re.abs() + im.abs()) && be != 0.0;
+        if finite {
+            let lam_hat = c64::new(re / be, im / be);
+            let col = |u: &Mat<f64>, conj: bool| -> Vec<c64> {
+                (0..n2)
+                    .map(|i| {
+                        if complex {
+                            let v = c64::new(u[(i, j)], u[(i, j + 1)]);
+                            if conj { v.conj() } else { v }
+                        } else {
+                            c64::new(u[(i, j)], 0.0)
+                        }
+                    })
+                    .collect()
+            };
+            // The pair stored at (j, j+1) holds λ̂ and its conjugate; keep the one with Im > 0.
+            let flip = lam_hat.im < 0.0;
+            let lam_hat = if flip { lam_hat.conj() } else { lam_hat };
+            pairs.push(StatePair {
+                lambda: lam_hat * p.scale,
+                right: col(&ur, flip),
+                left: col(&ul, flip),
+            });
+        }
+        j += if complex { 2 } else { 1 };
+    }
+    biorthonormalise(p, &mut pairs);
+    Ok(pairs)
+}
+
+/// Makes ψᵢᴴBφⱼ = δᵢⱼ within each cluster of (numerically) equal eigenvalues, where QZ
+/// returns an arbitrary basis of the left and right eigenspaces.
+fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
+    let tol = 1e-8;
+    let mut order: Vec<usize> = (0..pairs.len()).collect();
+    order.sort_by(|&x, &y| {
+        pairs[x]
+            .lambda
+            .im
+            .total_cmp(&pairs[y].lambda.im)
+            .then(pairs[x].lambda.re.total_cmp(&pairs[y].lambda.re))
+    });
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start + 1;
+        let l0 = pairs[order[start]].lambda;
+        let size = p.scale.max(l0.norm());
+        while end < order.len() && (pairs[order[end]].lambda - l0).norm() <= tol * size {
+            end += 1;
+        }
+        let idx = &order[start..end];
+        let k = idx.len();
+        // P = Yᴴ B X; Y ← Y P⁻ᴴ gives Yᴴ B X = I.
+        let pm = Mat::<c64>::from_fn(k, k, |i, j| {
+            p.b_product(&pairs[idx[i]].left, &pairs[idx[j]].right)
+        });
+        let det_ok = if k == 1 {
+            pm[(0, 0)].norm() > 0.0
+        } else {
+            true
+        };
+        if det_ok {
+            let inv = if k == 1 {
+                Mat::from_fn(1, 1, |_, _| c64::new(1.0, 0.0) / pm[(0, 0)])
+            } else {
+                pm.partial_piv_lu().inverse()
+            };
+            let inv_h = inv.adjoint().to_owned();
+            let old: Vec<Vec<c64>> = idx.iter().map(|&i| pairs[i].left.clone()).collect();
+            let finite = inv_h.norm_max().is_finite();
+            if finite {
+                for (c, &pi) in idx.iter().enumerate() {
+                    let n2 = old[0].len();
+                    let mut v = vec![c64::new(0.0, 0.0); n2];
+                    for (r, o) in old.iter().enumerate() {
+                        let w = inv_h[(r, c)];
+                        for t in 0..n2 {
+                            v[t] += o[t] * w;
+                        }
+                    }
+                    pairs[pi].left = v;
+                }
+            }
+        }
+        start = end;
+    }
+}
