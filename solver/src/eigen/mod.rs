@@ -123,7 +123,10 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
         faer::linalg::evd::ComputeEigenvectors::Yes,
         par,
         Default::default(),
-    );
+    )
+    // faer 0.24 under-reports the eigenvector back-substitution workspace for small pencils
+    // (n < 8 panics inside `solve_complex_shifted_2x2`); a few extra columns cover it.
+    .or(faer::linalg::temp_mat_scratch::<c64>(n2 + 8, 8));
     let mut mem = MemBuffer::new(scratch);
     gevd::gevd_real(
         a.as_mut(),

@@ -1,0 +1,359 @@
+//! Checks against closed-form results (SPEC §8, shared/validation/README.md "Analytic checks",
+//! and textbook beam and spring formulas).
+
+use std::f64::consts::PI;
+
+use whirl_solver::analysis::{self, Whirl};
+use whirl_validation::*;
+
+/// Jeffcott: ω_n = √(k/m) = 316.23 rad/s at every speed.
+#[test]
+fn jeffcott_natural_frequency_at_every_speed() {
+    let (_, model, system) = load("jeffcott");
+    let wn = (1e6f64 / 10.0).sqrt();
+    assert!((wn - 316.23).abs() < 0.005);
+    for omega in [0.0, 100.0, 316.0, 1000.0, 5000.0] {
+        let modes = modes_at(&model, &system, omega);
+        assert_eq!(modes.modes.len(), 2, "two lateral modes, nothing else free");
+        for m in &modes.modes {
+            assert!(rel(m.wd, wn) < 1e-10, "Ω = {omega}: {}", m.wd);
+            assert!(m.zeta.abs() < 1e-10);
+        }
+    }
+}
+
+fn forward_and_backward(model: &whirl_solver::model::FeModel, system: &whirl_solver::assembly::System, omega: f64) -> (analysis::Mode, analysis::Mode) {
+    let modes = modes_at(model, system, omega);
+    let fw = modes.modes.iter().find(|m| m.whirl == Whirl::Fw).cloned().expect("forward mode");
+    let bw = modes.modes.iter().find(|m| m.whirl == Whirl::Bw).cloned().expect("backward mode");
+    (fw, bw)
+}
+
+/// Internal damping: the forward mode loses stability at Ω = ω_n(1 + c_e/c_i) = 474.3 rad/s
+/// (c_e = 200, c_i = 400 N·s/m); the backward mode stays stable.
+#[test]
+fn internal_damping_onset_and_only_forward_goes_unstable() {
+    let (_, model, system) = load("jeffcott_internal_damping");
+    let wn = (1e6f64 / 10.0).sqrt();
+    let onset = wn * (1.0 + 200.0 / 400.0);
+    assert!((onset - 474.3).abs() < 0.05);
+    // Bisection on the forward mode's real part.
+    let (mut lo, mut hi) = (100.0, 1000.0);
+    assert!(forward_and_backward(&model, &system, lo).0.lambda.re < 0.0);
+    assert!(forward_and_backward(&model, &system, hi).0.lambda.re > 0.0);
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if forward_and_backward(&model, &system, mid).0.lambda.re < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!(rel(0.5 * (lo + hi), onset) < 1e-6, "onset {} vs {onset}", 0.5 * (lo + hi));
+    for omega in [50.0, 200.0, 474.0, 475.0, 800.0, 3.0 * wn, 2000.0] {
+        let (fw, bw) = forward_and_backward(&model, &system, omega);
+        assert!(bw.lambda.re < 0.0, "backward stable at {omega}");
+        assert_eq!(fw.lambda.re > 0.0, omega > onset, "forward stability at {omega}");
+    }
+}
+
+/// A disk with Ip = 2·Id on a stiff, (nearly) massless cantilever: the forward tilting branch
+/// rises monotonically with speed, the backward one falls towards zero.
+#[test]
+fn gyroscopic_overhung_disk_branches_split() {
+    let text = r#"
+format = "whirl/1"
+[materials.light]
+E = 2e11
+nu = 0.3
+rho = 1e-3
+[[rotors]]
+name = "overhung"
+material = "light"
+stations = [
+  { z = 0.0, name = "root", od = 0.04 },
+  { z = 0.3, name = "tip", disk = { m = 10.0, Ip = 0.2, Id = 0.1 } },
+]
+[[bearings]]
+name = "clamp"
+node = "root"
+kxx = 1e12
+kyy = 1e12
+kzz = 1e12
+ktilt = 1e12
+ktors = 1e12
+"#;
+    let (model, system) = build(text);
+    let speeds: Vec<f64> = (0..=20).map(|i| i as f64 * 250.0).collect();
+    let mut fw_top = Vec::new();
+    let mut bw_low = Vec::new();
+    for &omega in &speeds {
+        let modes = modes_at(&model, &system, omega);
+        // The four disk modes; the (nearly massless) shaft's own modes lie far above.
+        let lateral: Vec<_> = modes.modes.iter().filter(|m| m.whirl.is_lateral() && m.wd < 1e5).collect();
+        assert_eq!(lateral.len(), 4, "translation and tilt, forward and backward");
+        if omega > 0.0 {
+            let f: Vec<f64> = lateral.iter().filter(|m| m.whirl == Whirl::Fw).map(|m| m.wd).collect();
+            let b: Vec<f64> = lateral.iter().filter(|m| m.whirl == Whirl::Bw).map(|m| m.wd).collect();
+            assert_eq!((f.len(), b.len()), (2, 2), "at {omega} rad/s");
+            fw_top.push(f.iter().cloned().fold(0.0, f64::max));
+            bw_low.push(b.iter().cloned().fold(f64::INFINITY, f64::min));
+        } else {
+            fw_top.push(lateral[3].wd);
+            bw_low.push(lateral[0].wd);
+        }
+    }
+    for w in fw_top.windows(2) {
+        assert!(w[1] > w[0], "forward branch rises: {fw_top:?}");
+    }
+    for w in bw_low.windows(2) {
+        assert!(w[1] < w[0], "backward branch falls: {bw_low:?}");
+    }
+    assert!(bw_low.last().unwrap() < &(0.25 * bw_low[0]), "backward branch tends to zero: {bw_low:?}");
+    // At high speed the forward tilt frequency approaches (Ip/Id)·Ω = 2Ω from below.
+    let last = *speeds.last().unwrap();
+    assert!(*fw_top.last().unwrap() > 2.0 * last && *fw_top.last().unwrap() < 2.2 * last);
+}
+
+/// Euler–Bernoulli switches: with shear, rotary inertia and gyroscopics off, a pinned–pinned
+/// shaft has ω_n = (nπ)²·√(EI/(ρAL⁴)).
+#[test]
+fn euler_bernoulli_pinned_pinned_shaft() {
+    let n_el = 20;
+    let mut stations = String::new();
+    for i in 0..=n_el {
+        let z = i as f64 * 1.0 / n_el as f64;
+        let name = if i == 0 { "A".to_owned() } else if i == n_el { "B".to_owned() } else { format!("s{i}") };
+        if i < n_el {
+            stations += &format!("  {{ z = {z}, name = \"{name}\", od = 0.05 }},\n");
+        } else {
+            stations += &format!("  {{ z = {z}, name = \"{name}\" }},\n");
+        }
+    }
+    let text = format!(
+        r#"
+format = "whirl/1"
+[[rotors]]
+name = "beam"
+material = "steel"
+shear = false
+rotary_inertia = false
+gyroscopic = false
+stations = [
+{stations}]
+[[bearings]]
+name = "a"
+node = "A"
+kxx = 1e14
+kyy = 1e14
+kzz = 1e14
+ktors = 1e14
+[[bearings]]
+name = "b"
+node = "B"
+kxx = 1e14
+kyy = 1e14
+"#
+    );
+    let (model, system) = build(&text);
+    let modes = modes_at(&model, &system, 1000.0);
+    let lateral: Vec<_> = modes.modes.iter().filter(|m| m.whirl.is_lateral()).collect();
+    let (e, rho, d, l) = (211e9, 7810.0, 0.05f64, 1.0f64);
+    let i = PI * d.powi(4) / 64.0;
+    let a = PI * d * d / 4.0;
+    for n in 1..=3 {
+        let exact = (n as f64 * PI).powi(2) * (e * i / (rho * a * l.powi(4))).sqrt();
+        // Two equal frequencies per n (x and y planes); gyroscopics off, so speed does nothing.
+        for k in 0..2 {
+            let got = lateral[2 * (n - 1) + k].wd;
+            assert!(rel(got, exact) < 1e-4, "mode {n}: {got} vs {exact}");
+        }
+    }
+}
+
+/// A light frame-element pedestal under a bearing: the disk sees the bearing in series with
+/// the pedestal's bending stiffness 3EI/L³ across it and its axial stiffness EA/L along it.
+/// The pedestal's massless top node makes M singular, which must be fine.
+#[test]
+fn frame_pedestal_in_series_with_bearing_and_singular_mass() {
+    let text = r#"
+format = "whirl/1"
+[materials.light]
+E = 2e11
+nu = 0.3
+rho = 1e-9
+[[nodes]]
+name = "disk"
+pos = [0.0, 0.5, 0.0]
+fixed = ["uz", "rx", "ry", "rz"]
+[[nodes]]
+name = "ground"
+pos = [0.0, 0.0, 0.0]
+fixed = ["all"]
+[[nodes]]
+name = "top"
+pos = [0.0, 0.5, 0.0]
+[[rotors]]
+name = "r"
+axis = [0.0, 0.0, 1.0]
+nodes = ["disk"]
+[[rotors.disks]]
+at = "disk"
+m = 10.0
+[[bearings]]
+name = "brg"
+node = "disk"
+to = "top"
+kxx = 2e6
+kyy = 2e6
+[stator]
+material = "light"
+[[stator.frames]]
+from = "ground"
+to = "top"
+section = { A = 1e-4, Ix = 2e-8, Iy = 3e-8, J = 4e-8 }
+orient = [1.0, 0.0, 0.0]
+"#;
+    let (model, system) = build(text);
+    let modes = modes_at(&model, &system, 0.0);
+    let (e, l, m, kb) = (2e11, 0.5f64, 10.0, 2e6);
+    // Local z runs up the pedestal (global y), local x = global x. Bending that moves the top
+    // along global x is bending in the local x–z plane, about local y: I = Iy.
+    let kp_x = 3.0 * e * 3e-8 / l.powi(3);
+    let ka = e * 1e-4 / l;
+    let series = |a: f64, b: f64| a * b / (a + b);
+    let wx = (series(kb, kp_x) / m).sqrt();
+    let wy = (series(kb, ka) / m).sqrt();
+    let lateral: Vec<f64> = modes.modes.iter().filter(|md| md.energy.rotors[0] > 0.5).map(|md| md.wd).collect();
+    assert_eq!(lateral.len(), 2, "{lateral:?}");
+    assert!(rel(lateral[0], wx) < 1e-6, "{} vs {wx}", lateral[0]);
+    assert!(rel(lateral[1], wy) < 1e-6, "{} vs {wy}", lateral[1]);
+}
+
+/// Euler–Bernoulli cantilever of frame elements: ω₁ = 1.8751²·√(EI/(ρAL⁴)). The tube is
+/// slender (radius of gyration / length ≈ 0.003), so the frame's rotary inertia shifts ω₁ by
+/// less than 1e-5.
+#[test]
+fn frame_cantilever_first_bending_frequency() {
+    let n_el = 12;
+    let mut text = String::from(
+        r#"
+format = "whirl/1"
+[[nodes]]
+name = "disk"
+pos = [5.0, 0.0, 0.0]
+fixed = ["uz", "rx", "ry", "rz"]
+[[rotors]]
+name = "idle"
+axis = [0.0, 0.0, 1.0]
+nodes = ["disk"]
+[[rotors.disks]]
+at = "disk"
+m = 1.0
+[[bearings]]
+name = "soft"
+node = "disk"
+kxx = 1.0
+kyy = 1.0
+[stator]
+material = "steel"
+"#,
+    );
+    for i in 0..=n_el {
+        let y = i as f64 * 2.0 / n_el as f64;
+        let fixed = if i == 0 { "fixed = [\"all\"]" } else { "" };
+        text += &format!("[[nodes]]\nname = \"c{i}\"\npos = [0.0, {y}, 0.0]\n{fixed}\n");
+    }
+    for i in 0..n_el {
+        text += &format!("[[stator.frames]]\nfrom = \"c{i}\"\nto = \"c{}\"\nsection = {{ od = 0.02, id = 0.016 }}\n", i + 1);
+    }
+    let (model, system) = build(&text);
+    let modes = modes_at(&model, &system, 0.0);
+    let (e, rho, l) = (211e9, 7810.0, 2.0f64);
+    let i = PI / 64.0 * (0.02f64.powi(4) - 0.016f64.powi(4));
+    let a = PI / 4.0 * (0.02f64.powi(2) - 0.016f64.powi(2));
+    let exact = 1.875104f64.powi(2) * (e * i / (rho * a * l.powi(4))).sqrt();
+    let stator: Vec<f64> = modes.modes.iter().filter(|m| m.energy.stator > 0.99).map(|m| m.wd).collect();
+    // Two bending planes, equal for a tube.
+    assert!(rel(stator[0], exact) < 1e-4 && rel(stator[1], exact) < 1e-4, "{stator:?} vs {exact}");
+}
+
+/// Rayleigh damping C = α·M on a Jeffcott rotor: ζ = α/(2ω_n).
+#[test]
+fn rayleigh_mass_proportional_damping() {
+    let (mut doc, _, _) = load("jeffcott");
+    doc.rotors[0].rayleigh = Some(whirl_solver::model::document::RayleighSpec { alpha: 6.0, beta: 0.0 });
+    let (model, system) = from_doc(&doc);
+    let wn = (1e5f64).sqrt();
+    for m in &modes_at(&model, &system, 200.0).modes {
+        assert!(rel(m.zeta, 6.0 / (2.0 * wn)) < 1e-9, "{}", m.zeta);
+        assert!(rel(m.wn, wn) < 1e-9);
+    }
+}
+
+/// Bearing tables: coefficients interpolate linearly between speeds and clamp outside.
+#[test]
+fn bearing_speed_table_interpolates() {
+    let (mut doc, _, _) = load("jeffcott");
+    let b = &mut doc.bearings[0];
+    b.speeds = vec![0.0, 1000.0, 2000.0];
+    use whirl_solver::model::document::Coef;
+    b.kxx = Coef::Table(vec![1e6, 3e6, 3e6]);
+    b.kyy = Coef::Table(vec![1e6, 3e6, 3e6]);
+    let (model, system) = from_doc(&doc);
+    let at = |omega: f64| {
+        let r = modes_at(&model, &system, omega);
+        (r.modes[0].wd, r.clamped_bearings)
+    };
+    let (w, clamped) = at(250.0);
+    assert!(rel(w, (1.5e6f64 / 10.0).sqrt()) < 1e-10 && clamped.is_empty());
+    let (w, clamped) = at(2500.0);
+    assert!(rel(w, (3e6f64 / 10.0).sqrt()) < 1e-10);
+    assert_eq!(clamped, ["shaft"]);
+}
+
+/// Static deflection: a Jeffcott disk sags m·g/k; the Friswell 5.9.1 reactions follow the lever
+/// rule (two supports: statically determinate) and add up to the weight.
+#[test]
+fn static_gravity_deflection_and_reactions() {
+    let (_, model, system) = load("jeffcott");
+    let r = analysis::static_gravity(&model, &system).unwrap();
+    assert!(rel(r.displacement[0][1], -10.0 * 9.81 / 1e6) < 1e-12);
+
+    let (_, model, system) = load("friswell_5_9_1");
+    let r = analysis::static_gravity(&model, &system).unwrap();
+    let rho = 7810.0;
+    let disk = |od: f64| rho * PI / 4.0 * (od * od - 0.05 * 0.05) * 0.07;
+    let (m_shaft, m1, m2) = (rho * PI / 4.0 * 0.05 * 0.05 * 1.5, disk(0.28), disk(0.35));
+    let weight = 9.81 * (m_shaft + m1 + m2);
+    // Moments about the left bearing (z = 0): R_right·1.5 = g(m_shaft·0.75 + m1·0.5 + m2·1.0).
+    let right = 9.81 * (m_shaft * 0.75 + m1 * 0.5 + m2 * 1.0) / 1.5;
+    let left = weight - right;
+    assert!(rel(r.reactions[0].force[1], left) < 1e-9, "{:?} vs {left}", r.reactions[0]);
+    assert!(rel(r.reactions[1].force[1], right) < 1e-9);
+    assert!(r.reactions.iter().all(|b| b.force[0].abs() < 1e-9 * weight && b.force[2].abs() < 1e-9 * weight));
+}
+
+/// Rotor summary of Friswell 5.9.1 against the hand calculation.
+#[test]
+fn rotor_summary_mass_cg_and_inertias() {
+    let (_, model, system) = load("friswell_5_9_1");
+    let s = &analysis::rotor_summaries(&model, &system)[0];
+    let rho = 7810.0;
+    let (d, l) = (0.05f64, 1.5f64);
+    let ms = rho * PI / 4.0 * d * d * l;
+    let disk = |od: f64| {
+        let m = rho * PI / 4.0 * (od * od - d * d) * 0.07;
+        let ip = m * (od * od + d * d) / 8.0;
+        (m, ip, ip / 2.0 + m * 0.07 * 0.07 / 12.0)
+    };
+    let ((m1, ip1, id1), (m2, ip2, id2)) = (disk(0.28), disk(0.35));
+    let mass = ms + m1 + m2;
+    let cg = (ms * 0.75 + m1 * 0.5 + m2 * 1.0) / mass;
+    let ip = ms * d * d / 8.0 + ip1 + ip2;
+    let id = ms * (l * l / 12.0 + d * d / 16.0) + ms * (0.75 - cg).powi(2) + id1 + m1 * (0.5 - cg).powi(2) + id2 + m2 * (1.0 - cg).powi(2);
+    assert!(rel(s.mass, mass) < 1e-12, "{} vs {mass}", s.mass);
+    assert!(rel(s.cg[2], cg) < 1e-12);
+    assert!(rel(s.ip, ip) < 1e-12, "{} vs {ip}", s.ip);
+    assert!(rel(s.id, id) < 1e-10, "{} vs {id}", s.id);
+}
