@@ -22,10 +22,24 @@ fn jeffcott_natural_frequency_at_every_speed() {
     }
 }
 
-fn forward_and_backward(model: &whirl_solver::model::FeModel, system: &whirl_solver::assembly::System, omega: f64) -> (analysis::Mode, analysis::Mode) {
+fn forward_and_backward(
+    model: &whirl_solver::model::FeModel,
+    system: &whirl_solver::assembly::System,
+    omega: f64,
+) -> (analysis::Mode, analysis::Mode) {
     let modes = modes_at(model, system, omega);
-    let fw = modes.modes.iter().find(|m| m.whirl == Whirl::Fw).cloned().expect("forward mode");
-    let bw = modes.modes.iter().find(|m| m.whirl == Whirl::Bw).cloned().expect("backward mode");
+    let fw = modes
+        .modes
+        .iter()
+        .find(|m| m.whirl == Whirl::Fw)
+        .cloned()
+        .expect("forward mode");
+    let bw = modes
+        .modes
+        .iter()
+        .find(|m| m.whirl == Whirl::Bw)
+        .cloned()
+        .expect("backward mode");
     (fw, bw)
 }
 
@@ -49,11 +63,19 @@ fn internal_damping_onset_and_only_forward_goes_unstable() {
             hi = mid;
         }
     }
-    assert!(rel(0.5 * (lo + hi), onset) < 1e-6, "onset {} vs {onset}", 0.5 * (lo + hi));
+    assert!(
+        rel(0.5 * (lo + hi), onset) < 1e-6,
+        "onset {} vs {onset}",
+        0.5 * (lo + hi)
+    );
     for omega in [50.0, 200.0, 474.0, 475.0, 800.0, 3.0 * wn, 2000.0] {
         let (fw, bw) = forward_and_backward(&model, &system, omega);
         assert!(bw.lambda.re < 0.0, "backward stable at {omega}");
-        assert_eq!(fw.lambda.re > 0.0, omega > onset, "forward stability at {omega}");
+        assert_eq!(
+            fw.lambda.re > 0.0,
+            omega > onset,
+            "forward stability at {omega}"
+        );
     }
 }
 
@@ -90,11 +112,27 @@ ktors = 1e12
     for &omega in &speeds {
         let modes = modes_at(&model, &system, omega);
         // The four disk modes; the (nearly massless) shaft's own modes lie far above.
-        let lateral: Vec<_> = modes.modes.iter().filter(|m| m.whirl.is_lateral() && m.wd < 1e5).collect();
-        assert_eq!(lateral.len(), 4, "translation and tilt, forward and backward");
+        let lateral: Vec<_> = modes
+            .modes
+            .iter()
+            .filter(|m| m.whirl.is_lateral() && m.wd < 1e5)
+            .collect();
+        assert_eq!(
+            lateral.len(),
+            4,
+            "translation and tilt, forward and backward"
+        );
         if omega > 0.0 {
-            let f: Vec<f64> = lateral.iter().filter(|m| m.whirl == Whirl::Fw).map(|m| m.wd).collect();
-            let b: Vec<f64> = lateral.iter().filter(|m| m.whirl == Whirl::Bw).map(|m| m.wd).collect();
+            let f: Vec<f64> = lateral
+                .iter()
+                .filter(|m| m.whirl == Whirl::Fw)
+                .map(|m| m.wd)
+                .collect();
+            let b: Vec<f64> = lateral
+                .iter()
+                .filter(|m| m.whirl == Whirl::Bw)
+                .map(|m| m.wd)
+                .collect();
             assert_eq!((f.len(), b.len()), (2, 2), "at {omega} rad/s");
             fw_top.push(f.iter().cloned().fold(0.0, f64::max));
             bw_low.push(b.iter().cloned().fold(f64::INFINITY, f64::min));
@@ -109,7 +147,10 @@ ktors = 1e12
     for w in bw_low.windows(2) {
         assert!(w[1] < w[0], "backward branch falls: {bw_low:?}");
     }
-    assert!(bw_low.last().unwrap() < &(0.25 * bw_low[0]), "backward branch tends to zero: {bw_low:?}");
+    assert!(
+        bw_low.last().unwrap() < &(0.25 * bw_low[0]),
+        "backward branch tends to zero: {bw_low:?}"
+    );
     // At high speed the forward tilt frequency approaches (Ip/Id)·Ω = 2Ω from below.
     let last = *speeds.last().unwrap();
     assert!(*fw_top.last().unwrap() > 2.0 * last && *fw_top.last().unwrap() < 2.2 * last);
@@ -123,7 +164,13 @@ fn euler_bernoulli_pinned_pinned_shaft() {
     let mut stations = String::new();
     for i in 0..=n_el {
         let z = i as f64 * 1.0 / n_el as f64;
-        let name = if i == 0 { "A".to_owned() } else if i == n_el { "B".to_owned() } else { format!("s{i}") };
+        let name = if i == 0 {
+            "A".to_owned()
+        } else if i == n_el {
+            "B".to_owned()
+        } else {
+            format!("s{i}")
+        };
         if i < n_el {
             stations += &format!("  {{ z = {z}, name = \"{name}\", od = 0.05 }},\n");
         } else {
@@ -157,7 +204,11 @@ kyy = 1e14
     );
     let (model, system) = build(&text);
     let modes = modes_at(&model, &system, 1000.0);
-    let lateral: Vec<_> = modes.modes.iter().filter(|m| m.whirl.is_lateral()).collect();
+    let lateral: Vec<_> = modes
+        .modes
+        .iter()
+        .filter(|m| m.whirl.is_lateral())
+        .collect();
     let (e, rho, d, l) = (211e9, 7810.0, 0.05f64, 1.0f64);
     let i = PI * d.powi(4) / 64.0;
     let a = PI * d * d / 4.0;
@@ -224,7 +275,12 @@ orient = [1.0, 0.0, 0.0]
     let series = |a: f64, b: f64| a * b / (a + b);
     let wx = (series(kb, kp_x) / m).sqrt();
     let wy = (series(kb, ka) / m).sqrt();
-    let lateral: Vec<f64> = modes.modes.iter().filter(|md| md.energy.rotors[0] > 0.5).map(|md| md.wd).collect();
+    let lateral: Vec<f64> = modes
+        .modes
+        .iter()
+        .filter(|md| md.energy.rotors[0] > 0.5)
+        .map(|md| md.wd)
+        .collect();
     assert_eq!(lateral.len(), 2, "{lateral:?}");
     assert!(rel(lateral[0], wx) < 1e-6, "{} vs {wx}", lateral[0]);
     assert!(rel(lateral[1], wy) < 1e-6, "{} vs {wy}", lateral[1]);
@@ -265,7 +321,10 @@ material = "steel"
         text += &format!("[[nodes]]\nname = \"c{i}\"\npos = [0.0, {y}, 0.0]\n{fixed}\n");
     }
     for i in 0..n_el {
-        text += &format!("[[stator.frames]]\nfrom = \"c{i}\"\nto = \"c{}\"\nsection = {{ od = 0.02, id = 0.016 }}\n", i + 1);
+        text += &format!(
+            "[[stator.frames]]\nfrom = \"c{i}\"\nto = \"c{}\"\nsection = {{ od = 0.02, id = 0.016 }}\n",
+            i + 1
+        );
     }
     let (model, system) = build(&text);
     let modes = modes_at(&model, &system, 0.0);
@@ -273,16 +332,27 @@ material = "steel"
     let i = PI / 64.0 * (0.02f64.powi(4) - 0.016f64.powi(4));
     let a = PI / 4.0 * (0.02f64.powi(2) - 0.016f64.powi(2));
     let exact = 1.875104f64.powi(2) * (e * i / (rho * a * l.powi(4))).sqrt();
-    let stator: Vec<f64> = modes.modes.iter().filter(|m| m.energy.stator > 0.99).map(|m| m.wd).collect();
+    let stator: Vec<f64> = modes
+        .modes
+        .iter()
+        .filter(|m| m.energy.stator > 0.99)
+        .map(|m| m.wd)
+        .collect();
     // Two bending planes, equal for a tube.
-    assert!(rel(stator[0], exact) < 1e-4 && rel(stator[1], exact) < 1e-4, "{stator:?} vs {exact}");
+    assert!(
+        rel(stator[0], exact) < 1e-4 && rel(stator[1], exact) < 1e-4,
+        "{stator:?} vs {exact}"
+    );
 }
 
 /// Rayleigh damping C = α·M on a Jeffcott rotor: ζ = α/(2ω_n).
 #[test]
 fn rayleigh_mass_proportional_damping() {
     let (mut doc, _, _) = load("jeffcott");
-    doc.rotors[0].rayleigh = Some(whirl_solver::model::document::RayleighSpec { alpha: 6.0, beta: 0.0 });
+    doc.rotors[0].rayleigh = Some(whirl_solver::model::document::RayleighSpec {
+        alpha: 6.0,
+        beta: 0.0,
+    });
     let (model, system) = from_doc(&doc);
     let wn = (1e5f64).sqrt();
     for m in &modes_at(&model, &system, 200.0).modes {
@@ -329,9 +399,17 @@ fn static_gravity_deflection_and_reactions() {
     // Moments about the left bearing (z = 0): R_right·1.5 = g(m_shaft·0.75 + m1·0.5 + m2·1.0).
     let right = 9.81 * (m_shaft * 0.75 + m1 * 0.5 + m2 * 1.0) / 1.5;
     let left = weight - right;
-    assert!(rel(r.reactions[0].force[1], left) < 1e-9, "{:?} vs {left}", r.reactions[0]);
+    assert!(
+        rel(r.reactions[0].force[1], left) < 1e-9,
+        "{:?} vs {left}",
+        r.reactions[0]
+    );
     assert!(rel(r.reactions[1].force[1], right) < 1e-9);
-    assert!(r.reactions.iter().all(|b| b.force[0].abs() < 1e-9 * weight && b.force[2].abs() < 1e-9 * weight));
+    assert!(
+        r.reactions
+            .iter()
+            .all(|b| b.force[0].abs() < 1e-9 * weight && b.force[2].abs() < 1e-9 * weight)
+    );
 }
 
 /// Rotor summary of Friswell 5.9.1 against the hand calculation.
@@ -351,7 +429,12 @@ fn rotor_summary_mass_cg_and_inertias() {
     let mass = ms + m1 + m2;
     let cg = (ms * 0.75 + m1 * 0.5 + m2 * 1.0) / mass;
     let ip = ms * d * d / 8.0 + ip1 + ip2;
-    let id = ms * (l * l / 12.0 + d * d / 16.0) + ms * (0.75 - cg).powi(2) + id1 + m1 * (0.5 - cg).powi(2) + id2 + m2 * (1.0 - cg).powi(2);
+    let id = ms * (l * l / 12.0 + d * d / 16.0)
+        + ms * (0.75 - cg).powi(2)
+        + id1
+        + m1 * (0.5 - cg).powi(2)
+        + id2
+        + m2 * (1.0 - cg).powi(2);
     assert!(rel(s.mass, mass) < 1e-12, "{} vs {mass}", s.mass);
     assert!(rel(s.cg[2], cg) < 1e-12);
     assert!(rel(s.ip, ip) < 1e-12, "{} vs {ip}", s.ip);

@@ -1,0 +1,226 @@
+//! Bad input gets a clear error naming the file, line and column of the field at fault — one
+//! test per kind of mistake, none of which may panic.
+
+use whirl_solver::model::{LoadError, load_str};
+
+/// A small valid model; each test breaks one thing in it.
+const GOOD: &str = r#"format = "whirl/1"
+[[rotors]]
+name = "r"
+material = "steel"
+stations = [
+  { z = 0.0, name = "A", od = 0.05 },
+  { z = 0.5, name = "B", od = 0.05, disk = { od = 0.3, id = 0.05, width = 0.05 } },
+  { z = 1.0, name = "C" },
+]
+[[bearings]]
+name = "b1"
+node = "A"
+kxx = 1e6
+kyy = 1e6
+[[bearings]]
+name = "b2"
+node = "C"
+kxx = 1e6
+kyy = 1e6
+"#;
+
+fn fails(text: &str) -> LoadError {
+    match load_str(text, "bad.toml") {
+        Ok(_) => panic!("accepted a bad model:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+/// The error names `bad.toml`, the expected line, and says `what`.
+fn expect(text: &str, line: usize, what: &str) {
+    let e = fails(text);
+    let shown = e.to_string();
+    assert!(
+        shown.starts_with(&format!("bad.toml:{line}:")),
+        "wrong place: {shown}"
+    );
+    assert!(e.column.is_some(), "no column: {shown}");
+    assert!(shown.contains(what), "message should say '{what}': {shown}");
+}
+
+#[test]
+fn the_good_model_loads() {
+    load_str(GOOD, "good.toml").unwrap();
+}
+
+#[test]
+fn unknown_node_reference() {
+    expect(
+        &GOOD.replace("node = \"C\"", "node = \"Z\""),
+        17,
+        "unknown node \"Z\"",
+    );
+}
+
+#[test]
+fn unknown_material_reference() {
+    expect(
+        &GOOD.replace("material = \"steel\"", "material = \"unobtainium\""),
+        4,
+        "unknown material \"unobtainium\"",
+    );
+}
+
+#[test]
+fn non_positive_length() {
+    expect(&GOOD.replace("z = 0.5", "z = 0.0"), 7, "increasing z");
+    let explicit = r#"format = "whirl/1"
+[[nodes]]
+name = "a"
+pos = [0.0, 0.0, 0.0]
+[[nodes]]
+name = "b"
+pos = [0.0, 0.0, 0.0]
+[[rotors]]
+name = "r"
+axis = [0.0, 0.0, 1.0]
+nodes = ["a", "b"]
+elements = [{ from = "a", to = "b", od = 0.05, material = "steel" }]
+"#;
+    expect(explicit, 12, "zero length");
+}
+
+#[test]
+fn non_positive_diameter() {
+    expect(
+        &GOOD.replace(
+            "{ z = 0.0, name = \"A\", od = 0.05 }",
+            "{ z = 0.0, name = \"A\", od = -0.05 }",
+        ),
+        6,
+        "must be positive (got -0.05)",
+    );
+    expect(
+        &GOOD.replace("width = 0.05", "width = 0.0"),
+        7,
+        "must be positive",
+    );
+}
+
+#[test]
+fn non_positive_density() {
+    let text = GOOD.replace("material = \"steel\"", "material = \"foam\"")
+        + "[materials.foam]\nE = 1e9\nnu = 0.3\nrho = 0.0\n";
+    expect(&text, 23, "must be positive (got 0)");
+}
+
+#[test]
+fn inner_diameter_not_below_outer() {
+    expect(
+        &GOOD.replace(
+            "{ z = 0.0, name = \"A\", od = 0.05 }",
+            "{ z = 0.0, name = \"A\", od = 0.05, id = 0.05 }",
+        ),
+        6,
+        "must be smaller than od",
+    );
+    expect(
+        &GOOD.replace("id = 0.05, width", "id = 0.4, width"),
+        7,
+        "bore 0.4 must be smaller than od 0.3",
+    );
+}
+
+#[test]
+fn nan_and_infinite_numbers() {
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxx = nan\nkyy = 1e6\n[[bearings]]",
+        ),
+        13,
+        "finite number",
+    );
+    expect(&GOOD.replace("z = 1.0", "z = inf"), 8, "finite number");
+}
+
+#[test]
+fn duplicate_names() {
+    expect(
+        &GOOD.replace("name = \"b2\"", "name = \"b1\""),
+        16,
+        "duplicate bearing name \"b1\"",
+    );
+    expect(
+        &GOOD.replace("name = \"C\"", "name = \"A\""),
+        8,
+        "duplicate node name \"A\"",
+    );
+    let two = GOOD.to_owned() + "[[rotors]]\nname = \"r\"\nstations = [{ z = 0.0 }]\n";
+    expect(&two, 21, "duplicate rotor name \"r\"");
+}
+
+#[test]
+fn bearing_on_a_node_outside_any_rotor() {
+    let text = GOOD.replace("node = \"C\"", "node = \"S\"")
+        + "[[nodes]]\nname = \"S\"\npos = [0.0, 1.0, 0.0]\n";
+    expect(&text, 17, "not on any rotor");
+}
+
+#[test]
+fn table_with_unsorted_speeds() {
+    let text = GOOD.replace("name = \"b2\"\nnode = \"C\"\nkxx = 1e6\nkyy = 1e6", "name = \"b2\"\nnode = \"C\"\nspeeds = [0.0, 500.0, 200.0]\nkxx = [1e6, 2e6, 3e6]\nkyy = 1e6");
+    expect(&text, 18, "strictly increasing");
+    let short = GOOD.replace(
+        "name = \"b2\"\nnode = \"C\"\nkxx = 1e6",
+        "name = \"b2\"\nnode = \"C\"\nspeeds = [0.0, 500.0]\nkxx = [1e6]",
+    );
+    expect(&short, 19, "has 1 values but `speeds` has 2");
+}
+
+#[test]
+fn empty_model() {
+    expect("format = \"whirl/1\"\n", 1, "no rotor");
+    let e = fails("");
+    assert!(e.to_string().contains("missing field `format`"), "{e}");
+    expect(
+        "format = \"whirl/1\"\n[[rotors]]\nname = \"r\"\n",
+        2,
+        "no stations and no nodes",
+    );
+}
+
+#[test]
+fn billion_element_request_is_rejected_before_allocation() {
+    let text = GOOD.replace(
+        "{ z = 0.0, name = \"A\", od = 0.05 }",
+        "{ z = 0.0, name = \"A\", od = 0.05, n = 1000000000 }",
+    );
+    expect(&text, 6, "more than 200000 elements");
+}
+
+#[test]
+fn syntax_errors_unknown_fields_and_wrong_format() {
+    expect(
+        &GOOD.replace("kyy = 1e6\n[[bearings]]", "kyy = \n[[bearings]]"),
+        14,
+        "",
+    );
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxy_typo = 1e6\nkyy = 1e6\n[[bearings]]",
+        ),
+        13,
+        "unknown field `kxy_typo`",
+    );
+    expect(
+        &GOOD.replace("whirl/1", "whirl/9"),
+        1,
+        "must be \"whirl/1\"",
+    );
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxx = -1e6\nkyy = 1e6\n[[bearings]]",
+        ),
+        13,
+        "must not be negative",
+    );
+}

@@ -55,7 +55,10 @@ pub fn friswell_reference() -> toml::Table {
     let text = shared
         .as_ref()
         .and_then(|p| std::fs::read_to_string(p).ok())
-        .unwrap_or_else(|| std::fs::read_to_string(root().join("tests/data/friswell.toml")).expect("vendored reference"));
+        .unwrap_or_else(|| {
+            std::fs::read_to_string(root().join("tests/data/friswell.toml"))
+                .expect("vendored reference")
+        });
     text.parse().expect("reference TOML")
 }
 
@@ -67,5 +70,13 @@ pub fn shared_friswell() -> Option<PathBuf> {
 
 /// A list of floats from the reference table.
 pub fn floats(v: &toml::Value) -> Vec<f64> {
-    v.as_array().expect("array").iter().map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).expect("number")).collect()
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| {
+            x.as_float()
+                .or_else(|| x.as_integer().map(|i| i as f64))
+                .expect("number")
+        })
+        .collect()
 }

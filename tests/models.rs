@@ -1,0 +1,152 @@
+//! The shipped models: every one loads and solves with small residuals; the two-rotor model
+//! splits into its rotors; the flexible-stator model shows stator participation; the complete
+//! example in docs/model-format.md stays valid.
+
+use whirl_solver::analysis::Mode;
+use whirl_solver::model::load_str;
+use whirl_validation::*;
+
+const RPM: f64 = std::f64::consts::PI / 30.0;
+
+fn shipped() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("assets/models"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            (p.extension()? == "toml")
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn every_shipped_model_solves_with_small_residuals() {
+    let names = shipped();
+    assert!(names.len() >= 7, "{names:?}");
+    for name in names {
+        let (_, model, system) = load(&name);
+        for rpm in [0.0, 4000.0] {
+            let modes = modes_at(&model, &system, rpm * RPM);
+            assert!(!modes.modes.is_empty(), "{name}");
+            assert!(
+                modes.max_residual() <= 1e-9,
+                "{name} at {rpm} rpm: residual {:.2e}",
+                modes.max_residual()
+            );
+            for w in modes.modes.windows(2) {
+                assert!(w[0].wd <= w[1].wd, "{name}: sorted by ω_d");
+            }
+        }
+    }
+}
+
+fn lambdas(modes: &[&Mode]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = modes.iter().map(|m| (m.lambda.im, m.lambda.re)).collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+/// Each mode of the uncoupled gearbox belongs ≥ 99 % to one rotor and equals that rotor's
+/// mode computed alone (each at its own speed ratio).
+#[test]
+fn two_rotor_modes_belong_to_one_rotor_and_match_it_alone() {
+    let (doc, model, system) = load("two_rotor_gearbox");
+    assert_eq!(model.rotors.len(), 2);
+    let omega = 3000.0 * RPM;
+    let both = modes_at(&model, &system, omega);
+    for m in &both.modes {
+        let top = m.energy.rotors.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            top >= 0.99,
+            "mode at {:.2} rad/s is shared: {:?}",
+            m.wd,
+            m.energy.rotors
+        );
+    }
+    for (ri, rotor) in doc.rotors.iter().enumerate() {
+        let mut alone = doc.clone();
+        alone.rotors = vec![rotor.clone()];
+        let own: Vec<String> = model
+            .nodes
+            .iter()
+            .filter(|n| n.rotor == Some(ri))
+            .map(|n| n.name.clone())
+            .collect();
+        alone.bearings.retain(|b| own.contains(&b.node));
+        let (m1, s1) = from_doc(&alone);
+        let single = modes_at(&m1, &s1, omega);
+        let from_both: Vec<&Mode> = both
+            .modes
+            .iter()
+            .filter(|m| m.energy.rotors[ri] > 0.5)
+            .collect();
+        let from_alone: Vec<&Mode> = single.modes.iter().collect();
+        let (a, b) = (lambdas(&from_both), lambdas(&from_alone));
+        assert_eq!(a.len(), b.len(), "rotor {}", rotor.name);
+        for (x, y) in a.iter().zip(&b) {
+            assert!(
+                (x.0 - y.0).abs() <= 1e-9 * y.0.abs().max(1.0),
+                "{}: ω_d {x:?} vs {y:?}",
+                rotor.name
+            );
+            assert!(
+                (x.1 - y.1).abs() <= 1e-9 * y.0.abs().max(1.0),
+                "{}: σ {x:?} vs {y:?}",
+                rotor.name
+            );
+        }
+    }
+    // The output shaft spins 2.5× faster: its gyroscopic split is the larger one.
+    assert_eq!(model.rotors[1].speed(omega), 2.5 * omega);
+}
+
+/// The rotor on flexible pedestals: modes carry stator energy, some are stator-dominated,
+/// and the flexible supports lower the first rotor mode below that on rigid ground.
+#[test]
+fn flexible_stator_modes_show_stator_participation() {
+    let (doc, model, system) = load("flexible_pedestals");
+    let modes = modes_at(&model, &system, 3000.0 * RPM);
+    let elastic: Vec<&Mode> = modes.modes.iter().filter(|m| !m.rigid_body).collect();
+    assert!(
+        elastic
+            .iter()
+            .any(|m| m.energy.rotors[0] > 0.5 && m.energy.stator > 0.05),
+        "a rotor mode with ≥ 5 % stator energy"
+    );
+    assert!(
+        elastic.iter().any(|m| m.energy.stator > 0.5),
+        "a pedestal mode"
+    );
+    for m in &elastic {
+        assert!((m.energy.rotors[0] + m.energy.stator - 1.0).abs() < 1e-9);
+    }
+    let mut rigid = doc.clone();
+    for b in &mut rigid.bearings {
+        b.to = None;
+    }
+    rigid.stator = Default::default();
+    rigid.nodes.clear();
+    let (mr, sr) = from_doc(&rigid);
+    let on_ground = modes_at(&mr, &sr, 3000.0 * RPM);
+    let first = |v: &[Mode]| {
+        v.iter()
+            .find(|m| !m.rigid_body && m.whirl.is_lateral())
+            .map(|m| m.wd)
+            .unwrap()
+    };
+    assert!(first(&modes.modes) < first(&on_ground.modes));
+}
+
+#[test]
+fn model_format_complete_example_loads() {
+    let doc = std::fs::read_to_string(root().join("docs/model-format.md")).unwrap();
+    let start = doc.find("## A complete example").expect("section");
+    let body = &doc[start..];
+    let open = body.find("```toml\n").expect("toml block") + 8;
+    let close = body[open..].find("\n```").expect("end of block") + open;
+    let (_, model) =
+        load_str(&body[open..close], "model-format.md").unwrap_or_else(|e| panic!("{e}"));
+    assert!(model.rotors.len() >= 2 && !model.frames.is_empty() && !model.links.is_empty());
+}

@@ -643,6 +643,10 @@ impl Builder {
             }
             None => None,
         };
+        // A default material is checked where it is written, not where it is first used.
+        if let Some(name) = &spec.material {
+            self.material(&p.key("material"), Some(name), None)?;
+        }
         let has_table = !spec.stations.is_empty();
         let has_explicit = !spec.nodes.is_empty() || !spec.elements.is_empty();
         if has_table && has_explicit {
@@ -705,7 +709,22 @@ impl Builder {
             for (si, st) in spec.stations.iter().enumerate() {
                 let sp = p.item("stations", si);
                 let n = station_nodes[si];
-                if si + 1 < spec.stations.len() {
+                if si + 1 == spec.stations.len() {
+                    let element_keys = [
+                        ("od", st.od.is_some()),
+                        ("id", st.id != 0.0),
+                        ("od_end", st.od_end.is_some()),
+                        ("id_end", st.id_end.is_some()),
+                        ("n", st.n.is_some()),
+                        ("material", st.material.is_some()),
+                    ];
+                    if let Some((key, _)) = element_keys.iter().find(|(_, given)| *given) {
+                        return Err(err(
+                            sp.key(key),
+                            "the last station has no element after it; remove this field",
+                        ));
+                    }
+                } else {
                     let Some(od) = st.od else {
                         return Err(err(
                             sp.key("od"),
@@ -933,6 +952,12 @@ impl Builder {
                     "a disk needs m (with Ip, Id) or od and width",
                 ));
             };
+            if d.material.is_some() {
+                return Err(err(
+                    p.key("material"),
+                    "material only applies to a disk given by od/id/width",
+                ));
+            }
             Ok(Disk {
                 rotor,
                 node,
@@ -1040,7 +1065,11 @@ impl Builder {
             for ci in [0, 3, 4, 7, 8, 9, 10, 11, 12, 13] {
                 if r.0[ci] < 0.0 {
                     let cp = p.key(BearingCoefs::NAMES[ci]);
-                    let cp = if b.speeds.is_empty() { cp } else { cp.index(k) };
+                    let cp = if matches!(coefs[ci], Coef::Table(_)) {
+                        cp.index(k)
+                    } else {
+                        cp
+                    };
                     return Err(err(
                         cp,
                         format!("direct coefficient must not be negative (got {})", r.0[ci]),
@@ -1067,6 +1096,9 @@ impl Builder {
         if let Some(r) = st.rayleigh {
             non_negative(&p.key("rayleigh").key("alpha"), r.alpha)?;
             non_negative(&p.key("rayleigh").key("beta"), r.beta)?;
+        }
+        if let Some(name) = &st.material {
+            self.material(&p.key("material"), Some(name), None)?;
         }
         for (k, f) in st.frames.iter().enumerate() {
             let fp = p.item("frames", k);
@@ -1100,6 +1132,17 @@ impl Builder {
             let y = cross(z, x);
             let s = &f.section;
             let sp = fp.key("section");
+            if s.od.is_some()
+                && (s.a.is_some() || s.ix.is_some() || s.iy.is_some() || s.j.is_some())
+            {
+                return Err(err(
+                    sp.clone(),
+                    "give a tube (od, id) or general properties (A, Ix, Iy, J), not both",
+                ));
+            }
+            if s.od.is_none() && s.id.is_some() {
+                return Err(err(sp.key("id"), "id needs od (a tube section)"));
+            }
             let (area, ix, iy, j) = if let Some(od) = s.od {
                 let od = positive(&sp.key("od"), od)?;
                 let id = non_negative(&sp.key("id"), s.id.unwrap_or(0.0))?;
@@ -1151,6 +1194,12 @@ impl Builder {
                 Some(t) => Some(self.node(&sp.key("to"), t)?),
                 None => None,
             };
+            if to == Some(from) {
+                return Err(err(
+                    sp.key("to"),
+                    "a spring cannot connect a node to itself",
+                ));
+            }
             for i in 0..6 {
                 non_negative(&sp.item("k", i), s.k[i])?;
                 non_negative(&sp.item("c", i), s.c[i])?;
@@ -1165,9 +1214,19 @@ impl Builder {
         for (k, m) in st.masses.iter().enumerate() {
             let mp = p.item("masses", k);
             let n = self.node(&mp.key("at"), &m.at)?;
+            if self.nodes[n].rotor.is_some() {
+                return Err(err(
+                    mp.key("at"),
+                    format!(
+                        "node \"{}\" is on a rotor; put its mass in the rotor's masses",
+                        m.at
+                    ),
+                ));
+            }
             model.masses.push(self.build_mass(&mp, n, m)?);
         }
         let mut slaves = HashMap::new();
+        let mut link_entry: Vec<usize> = Vec::new();
         for (k, l) in st.rigid_links.iter().enumerate() {
             let lp = p.item("rigid_links", k);
             let master = self.node(&lp.key("master"), &l.master)?;
@@ -1183,6 +1242,12 @@ impl Builder {
                         format!("node \"{s}\" is already the slave of another rigid link"),
                     ));
                 }
+                if self.nodes[slave].rotor.is_some() {
+                    return Err(err(
+                        sp,
+                        format!("node \"{s}\" is on a rotor; rigid links join stator nodes"),
+                    ));
+                }
                 if self.nodes[slave].fixed.iter().any(|&f| f) {
                     return Err(err(
                         sp,
@@ -1190,9 +1255,10 @@ impl Builder {
                     ));
                 }
                 model.links.push(RigidLink { master, slave });
+                link_entry.push(k);
             }
         }
-        for (k, l) in model.links.iter().enumerate() {
+        for (l, &k) in model.links.iter().zip(&link_entry) {
             if slaves.contains_key(&l.master) {
                 let name = &self.nodes[l.master].name;
                 return Err(err(

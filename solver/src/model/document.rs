@@ -126,7 +126,7 @@ pub struct RotorSpec {
     #[serde(default)]
     pub origin: [f64; 3],
     /// Spin axis (normalised on use). For the explicit form it defaults to the direction from
-    /// the first node to the last; for the station table it is the station direction.
+    /// the first node to the last; for the station table to +z (stations run along it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis: Option<[f64; 3]>,
     /// Include shear deformation (Timoshenko). Off gives Euler–Bernoulli bending.
