@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use serde_json::{Value, json};
 use whirl_solver::analysis::{self, ModeOptions, Modes};
 use whirl_solver::assembly::System;
-use whirl_solver::model::{FeModel, load_file};
+use whirl_solver::model::{FeModel, load_file, load_str};
 use whirl_solver::units::{SpeedUnit, parse_speed};
 
 /// Whirl: rotordynamics — complex modes, whirl, critical speeds.
@@ -22,13 +22,13 @@ struct Cli {
 enum Command {
     /// Validate a model and print its rotor summary (mass, CG, Ip, Id).
     Check {
-        /// Model file (whirl/1 TOML).
-        model: PathBuf,
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
     },
     /// Complex modes at one speed: frequencies, damping, whirl labels, energy shares.
     Modes {
-        /// Model file (whirl/1 TOML).
-        model: PathBuf,
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
         /// Reference speed with a unit: 4000rpm, 66.7Hz, 418.9rad/s.
         #[arg(long, default_value = "0rpm")]
         speed: String,
@@ -44,8 +44,8 @@ enum Command {
     },
     /// Static deflection under gravity and the bearing reactions.
     Static {
-        /// Model file (whirl/1 TOML).
-        model: PathBuf,
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
@@ -82,15 +82,15 @@ pub fn run() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Check { model } => check(&model),
+        Command::Check { model } => check(model.as_deref()),
         Command::Modes {
             model,
             speed,
             count,
             json,
             unit,
-        } => modes(&model, &speed, &count, json, &unit),
-        Command::Static { model, json } => statics(&model, json),
+        } => modes(model.as_deref(), &speed, &count, json, &unit),
+        Command::Static { model, json } => statics(model.as_deref(), json),
     };
     match result {
         Ok(text) => {
@@ -106,17 +106,30 @@ pub fn run() -> ExitCode {
     }
 }
 
-fn load(path: &Path) -> Result<(FeModel, System), Failure> {
-    let (_, model) = load_file(path).map_err(|e| user(e.to_string()))?;
+/// The model used when none is named: Friswell et al. (2010) example 5.9.1.
+pub const DEFAULT_MODEL: &str = include_str!("../../assets/models/friswell_5_9_1.toml");
+/// How the default model is named in messages.
+const DEFAULT_NAME: &str = "<built-in friswell_5_9_1>";
+
+fn load(path: Option<&Path>) -> Result<(FeModel, System), Failure> {
+    let loaded = match path {
+        Some(p) => load_file(p),
+        None => load_str(DEFAULT_MODEL, DEFAULT_NAME),
+    };
+    let (_, model) = loaded.map_err(|e| user(e.to_string()))?;
     let system = System::assemble(&model);
     Ok((model, system))
 }
 
-fn check(path: &Path) -> Result<String, Failure> {
+fn shown(path: Option<&Path>) -> String {
+    path.map_or_else(|| DEFAULT_NAME.to_owned(), |p| p.display().to_string())
+}
+
+fn check(path: Option<&Path>) -> Result<String, Failure> {
     let (model, system) = load(path)?;
     let mut out = format!(
         "{}: ok — {} nodes, {} DOFs ({} free), {} rotors, {} bearings, {} frame elements\n",
-        path.display(),
+        shown(path),
         model.nodes.len(),
         system.dofs.n_full,
         system.dofs.n(),
@@ -167,7 +180,13 @@ fn parse_count(s: &str) -> Result<Option<usize>, Failure> {
     }
 }
 
-fn modes(path: &Path, speed: &str, count: &str, json: bool, unit: &str) -> Result<String, Failure> {
+fn modes(
+    path: Option<&Path>,
+    speed: &str,
+    count: &str,
+    json: bool,
+    unit: &str,
+) -> Result<String, Failure> {
     let omega = parse_speed(speed).map_err(|e| user(format!("error: --speed: {e}")))?;
     let count = parse_count(count)?;
     let unit = SpeedUnit::parse(unit)
@@ -221,7 +240,14 @@ fn modes_json(model: &FeModel, r: &Modes) -> Value {
 }
 
 fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
-    let mut out = format!(
+    // Round-off of an undamped mode would print as "-0.00000".
+    let clean = |x: f64| if x.abs() < 1e-9 { 0.0 } else { x };
+    let mut out = if model.title.is_empty() {
+        String::new()
+    } else {
+        format!("{}\n", model.title)
+    };
+    out += &format!(
         "COMPLEX MODES at {:.4} rad/s = {:.2} rpm\n{:>4} {:>14} {:>14} {:>10} {:>10} {:>5} {:>10}  energy\n",
         r.omega_ref,
         SpeedUnit::Rpm.from_rad_s(r.omega_ref),
@@ -248,8 +274,8 @@ fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
             i + 1,
             unit.from_rad_s(m.wd),
             unit.from_rad_s(m.wn),
-            m.zeta,
-            m.log_dec,
+            clean(m.zeta),
+            clean(m.log_dec),
             m.whirl.as_str(),
             m.residual,
             shares.join(", "),
@@ -269,7 +295,7 @@ fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
     out.trim_end().to_owned()
 }
 
-fn statics(path: &Path, json: bool) -> Result<String, Failure> {
+fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
     let (model, system) = load(path)?;
     let r = analysis::static_gravity(&model, &system).map_err(solver)?;
     if json {

@@ -159,13 +159,16 @@ pub enum Target {
     K,
 }
 
+/// Reduced (row, column, weight) entries of one unit bearing coefficient.
+pub type UnitStamp = Vec<(usize, usize, f64)>;
+
 /// One bearing's contribution: for each coefficient, the reduced triplets of a unit value.
 #[derive(Debug, Clone)]
 pub struct BearingStamp {
     /// Index into the model's bearings.
     pub bearing: usize,
     /// (coefficient index, target, reduced triplets per unit coefficient).
-    pub parts: Vec<(usize, Target, Vec<(usize, usize, f64)>)>,
+    pub parts: Vec<(usize, Target, UnitStamp)>,
 }
 
 /// System matrices at one speed.

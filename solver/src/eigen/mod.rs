@@ -76,17 +76,14 @@ impl Pencil {
 
     /// ψᴴ B φ.
     pub fn b_product(&self, psi: &[c64], phi: &[c64]) -> c64 {
-        let n = psi.len();
         let mut s = c64::new(0.0, 0.0);
-        for i in 0..n {
-            let mut bp = c64::new(0.0, 0.0);
-            for j in 0..n {
-                let v = self.b[(i, j)];
-                if v != 0.0 {
-                    bp += phi[j] * v;
-                }
-            }
-            s += psi[i].conj() * bp;
+        for (i, p) in psi.iter().enumerate() {
+            let bp = phi
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| self.b[(i, *j)] != 0.0)
+                .fold(c64::new(0.0, 0.0), |acc, (j, f)| acc + *f * self.b[(i, j)]);
+            s += p.conj() * bp;
         }
         s
     }

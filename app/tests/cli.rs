@@ -1,0 +1,175 @@
+//! The `whirl` command-line contract: output shapes, units, exit status and error format.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn whirl(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_whirl"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run whirl")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = whirl(args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("one JSON object")
+}
+
+#[test]
+fn modes_json_contract() {
+    let v = json(&[
+        "modes",
+        "assets/models/friswell_5_9_5.toml",
+        "--speed",
+        "4000rpm",
+        "--count",
+        "12",
+        "--json",
+    ]);
+    let speed = v["speed_rad_s"].as_f64().unwrap();
+    assert!((speed - 4000.0 * std::f64::consts::PI / 30.0).abs() < 1e-9);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 12);
+    let mut prev = -1.0;
+    for m in modes {
+        for key in ["wd_rad_s", "wn_rad_s", "zeta", "log_dec", "residual"] {
+            assert!(m[key].is_f64(), "{key} in {m}");
+        }
+        let wd = m["wd_rad_s"].as_f64().unwrap();
+        assert!(wd >= prev, "sorted by ω_d, conjugates dropped");
+        prev = wd;
+        assert!(
+            ["BW", "BP", "FW", "FP", "MX", "AX", "TR", "LN"]
+                .contains(&m["whirl"].as_str().unwrap())
+        );
+        let e = m["energy"].as_object().unwrap();
+        assert!(e.contains_key("rotor") && e.contains_key("stator"));
+        assert!(m["residual"].as_f64().unwrap() < 1e-9);
+    }
+    // The published 4000 rpm lateral modes (Friswell 5.9.5) and the torsional mode are there.
+    let lateral: Vec<(f64, &str)> = modes
+        .iter()
+        .filter(|m| !["AX", "TR"].contains(&m["whirl"].as_str().unwrap()))
+        .map(|m| {
+            (
+                m["wd_rad_s"].as_f64().unwrap(),
+                m["whirl"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    let published = [
+        (85.97, "BW"),
+        (88.41, "FW"),
+        (263.79, "BW"),
+        (318.24, "FW"),
+        (655.01, "BW"),
+        (663.90, "FW"),
+    ];
+    for ((got, label), (want, want_label)) in lateral.iter().zip(published) {
+        assert!((got - want).abs() / want < 5e-4, "{got} vs {want}");
+        assert_eq!(*label, want_label);
+    }
+    assert!(
+        modes
+            .iter()
+            .any(|m| m["whirl"] == "TR" && (m["wd_rad_s"].as_f64().unwrap() - 650.41).abs() < 0.1)
+    );
+}
+
+#[test]
+fn speed_units_agree() {
+    let get = |s: &str| {
+        json(&[
+            "modes",
+            "assets/models/friswell_5_9_9.toml",
+            "--speed",
+            s,
+            "--count",
+            "3",
+            "--json",
+        ])
+    };
+    let a = get("4000rpm");
+    let b = get("66.66666666666667Hz");
+    let c = get("418.8790204786391rad/s");
+    for v in [&b, &c] {
+        assert!(
+            (v["speed_rad_s"].as_f64().unwrap() - a["speed_rad_s"].as_f64().unwrap()).abs() < 1e-9
+        );
+        assert!(
+            (v["modes"][2]["wd_rad_s"].as_f64().unwrap()
+                - a["modes"][2]["wd_rad_s"].as_f64().unwrap())
+            .abs()
+                < 1e-6
+        );
+    }
+}
+
+#[test]
+fn check_prints_rotor_summary() {
+    let o = whirl(&["check", "assets/models/friswell_5_9_1.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("ROTOR SUMMARY") && out.contains("rotor") && out.contains("Ip [kg m2]"),
+        "{out}"
+    );
+}
+
+#[test]
+fn model_errors_name_file_line_and_column_and_exit_2() {
+    let dir = std::env::temp_dir().join(format!("whirl-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/jeffcott.toml"
+    ))
+    .unwrap();
+    std::fs::write(&bad, text.replace("node = \"disk\"", "node = \"nowhere\"")).unwrap();
+    let o = whirl(&["modes", bad.to_str().unwrap(), "--speed", "100rpm"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    let expected = format!(
+        "{}:30:8: bearings[0].node: unknown node \"nowhere\"",
+        bad.display()
+    );
+    assert!(err.starts_with(&expected), "{err}");
+    assert!(!err.contains("panicked") && !err.contains("backtrace"));
+}
+
+#[test]
+fn argument_errors_exit_2_without_panic() {
+    for args in [
+        &["modes", "assets/models/jeffcott.toml", "--speed", "4000"][..],
+        &["modes", "assets/models/jeffcott.toml", "--speed", "4000rps"],
+        &["modes", "assets/models/jeffcott.toml", "--count", "0"],
+        &["modes", "assets/models/jeffcott.toml", "--unit", "furlongs"],
+        &["modes", "does/not/exist.toml"],
+        &["nonsense"],
+    ] {
+        let o = whirl(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains("error"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn static_reports_reactions() {
+    let v = json(&["static", "assets/models/jeffcott.toml", "--json"]);
+    let fy = v["reactions"][0]["force_n"][1].as_f64().unwrap();
+    assert!((fy - 10.0 * 9.81).abs() < 1e-9);
+}

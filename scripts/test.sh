@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Runs every test of the workspace (solver unit tests, cross-crate validation, CLI contract),
+# after the formatting and lint checks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/ensure-rust.sh
+if cargo fmt --version >/dev/null 2>&1; then
+    cargo fmt --all --check
+else
+    echo "note: rustfmt not installed; formatting check skipped" >&2
+fi
+if cargo clippy --version >/dev/null 2>&1; then
+    cargo clippy --workspace --all-targets --quiet -- -D warnings
+else
+    echo "note: clippy not installed; lint check skipped" >&2
+fi
+cargo test --workspace
