@@ -440,3 +440,59 @@ fn rotor_summary_mass_cg_and_inertias() {
     assert!(rel(s.ip, ip) < 1e-12, "{} vs {ip}", s.ip);
     assert!(rel(s.id, id) < 1e-10, "{} vs {id}", s.id);
 }
+
+/// Rigid link kinematics: the bearing acts on a slave node offset by d along y from a master
+/// held by a translational spring k_x and a torsional spring k_rz about z. A slave motion
+/// along x is u_m,x − d·rz_m, so the support stiffness there is 1/(1/k_x + d²/k_rz).
+#[test]
+fn rigid_link_offset_turns_rotation_into_translation() {
+    let (kx, krz, d, kb, m) = (4e6, 2e5, 0.5f64, 3e6, 10.0);
+    let text = format!(
+        r#"
+format = "whirl/1"
+[[nodes]]
+name = "disk"
+pos = [0.0, 0.5, 0.0]
+fixed = ["uy", "uz", "rx", "ry", "rz"]
+[[nodes]]
+name = "master"
+pos = [0.0, 0.0, 0.0]
+fixed = ["uy", "uz", "rx", "ry"]
+[[nodes]]
+name = "slave"
+pos = [0.0, {d}, 0.0]
+[[rotors]]
+name = "r"
+axis = [0.0, 0.0, 1.0]
+nodes = ["disk"]
+[[rotors.disks]]
+at = "disk"
+m = {m}
+[[bearings]]
+name = "brg"
+node = "disk"
+to = "slave"
+kxx = {kb}
+[[stator.springs]]
+from = "master"
+k = [{kx}, 0.0, 0.0, 0.0, 0.0, {krz}]
+[[stator.rigid_links]]
+master = "master"
+slaves = ["slave"]
+"#
+    );
+    let (model, system) = build(&text);
+    let modes = modes_at(&model, &system, 0.0);
+    let support = 1.0 / (1.0 / kx + d * d / krz);
+    let expected = (kb * support / (kb + support) / m).sqrt();
+    assert_eq!(
+        modes.modes.len(),
+        1,
+        "one free rotor DOF; the massless stator DOFs add no modes"
+    );
+    assert!(
+        rel(modes.modes[0].wd, expected) < 1e-10,
+        "{} vs {expected}",
+        modes.modes[0].wd
+    );
+}

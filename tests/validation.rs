@@ -126,3 +126,81 @@ fn rigid_body_modes_are_reported_not_crashed_on() {
         assert!(m.residual < 1e-12);
     }
 }
+
+/// The same rotor spinning about a skew axis (1, 1, 1): frequencies and whirl labels do not
+/// depend on how the model sits in space.
+#[test]
+fn friswell_5_9_1_about_a_skew_axis() {
+    let reference = friswell_reference();
+    let at = reference["case"]["friswell_5_9_1"]["rpm4000"]
+        .as_table()
+        .unwrap()
+        .clone();
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    doc.rotors[0].axis = Some([1.0, 1.0, 1.0]);
+    doc.rotors[0].origin = [0.3, -0.2, 0.1];
+    let (model, system) = from_doc(&doc);
+    let modes = modes_at(&model, &system, 4000.0 * RPM);
+    let lateral: Vec<_> = modes
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body && m.whirl.is_lateral())
+        .collect();
+    let labels = at["whirl"].as_array().unwrap();
+    for (i, w) in floats(&at["wd"]).iter().enumerate() {
+        assert!(
+            rel(lateral[i].wd, *w) <= 5e-4,
+            "mode {}: {} vs {w}",
+            i + 1,
+            lateral[i].wd
+        );
+        assert_eq!(lateral[i].whirl.as_str(), labels[i].as_str().unwrap());
+    }
+}
+
+/// Left and right eigenvectors: ψᴴA = λ̂ψᴴB holds for every mode, and the modes are
+/// biorthonormal, ψᵢᴴBφⱼ = δᵢⱼ — also inside the repeated pairs of an isotropic rotor at rest,
+/// where the solver must pick matching bases.
+#[test]
+fn left_eigenvectors_are_biorthonormal_even_for_repeated_pairs() {
+    use whirl_solver::assembly::dense;
+    use whirl_solver::c64;
+    use whirl_solver::eigen::Pencil;
+    for (case, rpm) in [
+        ("friswell_5_9_1", 0.0),
+        ("friswell_5_9_5", 0.0),
+        ("friswell_5_9_5", 4000.0),
+    ] {
+        let (_, model, system) = load(case);
+        let modes = modes_at(&model, &system, rpm * RPM);
+        let sm = system.at_speed(rpm * RPM);
+        let p = Pencil::new(&dense(&sm.m), &dense(&sm.c), &dense(&sm.k), modes.scale);
+        let elastic: Vec<_> = modes.modes.iter().filter(|m| !m.rigid_body).collect();
+        for (i, mi) in elastic.iter().enumerate() {
+            // ψᴴA − λ̂ψᴴB, as a vector: Aᵀψ̄ − λ̂Bᵀψ̄.
+            let lam = mi.lambda / modes.scale;
+            let n2 = mi.left.len();
+            let mut worst: f64 = 0.0;
+            for j in 0..n2 {
+                let mut s = c64::new(0.0, 0.0);
+                for k in 0..n2 {
+                    s += mi.left[k].conj() * (p.a[(k, j)] - lam * p.b[(k, j)]);
+                }
+                worst = worst.max(s.norm());
+            }
+            let psi_norm = mi.left.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            assert!(
+                worst <= 1e-9 * psi_norm * p.a.norm_l2(),
+                "{case} {rpm}: left residual {worst:.2e}"
+            );
+            for (j, mj) in elastic.iter().enumerate() {
+                let v = p.b_product(&mi.left, &mj.right);
+                let target = if i == j { 1.0 } else { 0.0 };
+                assert!(
+                    (v - c64::new(target, 0.0)).norm() < 1e-8,
+                    "{case} {rpm}: ψ{i}ᴴBφ{j} = {v}"
+                );
+            }
+        }
+    }
+}

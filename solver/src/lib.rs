@@ -8,6 +8,7 @@ pub mod analysis;
 pub mod assembly;
 pub mod eigen;
 pub mod elements;
+pub mod geom;
 pub mod model;
 pub mod units;
 

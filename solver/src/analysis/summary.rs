@@ -1,6 +1,7 @@
 //! Rotor mass properties, as Nastran prints them: mass, centre of gravity, Ip and Id.
 
 use crate::assembly::System;
+use crate::geom::{cross, sub};
 use crate::model::FeModel;
 
 /// Mass properties of one rotor, from its assembled mass matrix.
@@ -57,12 +58,7 @@ pub fn rotor_summaries(model: &FeModel, system: &System) -> Vec<RotorSummary> {
                 let mut f = vec![0.0; nf];
                 for &ni in &r.nodes {
                     let x = model.nodes[ni].pos;
-                    let d = [x[0] - p[0], x[1] - p[1], x[2] - p[2]];
-                    let c = [
-                        w[1] * d[2] - w[2] * d[1],
-                        w[2] * d[0] - w[0] * d[2],
-                        w[0] * d[1] - w[1] * d[0],
-                    ];
+                    let c = cross(w, sub(x, p));
                     for k in 0..3 {
                         f[ni * 6 + k] = t[k] + c[k];
                         f[ni * 6 + 3 + k] = w[k];

@@ -9,6 +9,7 @@ use faer::Mat;
 use faer::sparse::{SparseColMat, Triplet};
 
 use crate::elements::{self, BeamProps};
+use crate::geom::{distance, sub};
 use crate::model::{Bearing, FeModel, RotorFrame};
 
 /// A sparse real matrix on reduced DOFs.
@@ -92,10 +93,6 @@ impl DofMap {
             .map(|c| c.iter().fold(T::default(), |acc, &(r, w)| acc + q[r] * w))
             .collect()
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 /// Triplets on reduced DOFs.
@@ -248,11 +245,7 @@ fn spin_s(nodes: usize) -> Mat<f64> {
 /// Local matrices of a shaft element (see [`elements::shaft_props`]).
 fn shaft_local(model: &FeModel, e: &crate::model::ShaftElement) -> elements::BeamMatrices {
     let r = &model.rotors[e.rotor];
-    let len = {
-        let (a, b) = (model.nodes[e.nodes[0]].pos, model.nodes[e.nodes[1]].pos);
-        let d = sub(b, a);
-        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-    };
+    let len = distance(model.nodes[e.nodes[1]].pos, model.nodes[e.nodes[0]].pos);
     let props: BeamProps = elements::shaft_props(e, len, r.shear, r.rotary_inertia);
     elements::beam_matrices(&props)
 }
@@ -347,10 +340,7 @@ impl System {
 
         let sr = model.stator_rayleigh;
         for f in &model.frames {
-            let len = {
-                let d = sub(model.nodes[f.nodes[1]].pos, model.nodes[f.nodes[0]].pos);
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-            };
+            let len = distance(model.nodes[f.nodes[1]].pos, model.nodes[f.nodes[0]].pos);
             let props = BeamProps {
                 length: len,
                 e: f.material.e,

@@ -165,7 +165,8 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
             pairs.push(StatePair {
                 lambda: lam_hat * p.scale,
                 right: col(&ur, flip),
-                left: col(&ul, flip),
+                // faer stores the left vector of λ̂ as the conjugate of the right-vector convention.
+                left: col(&ul, !flip),
             });
         }
         j += if complex { 2 } else { 1 };

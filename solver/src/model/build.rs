@@ -8,6 +8,7 @@ use std::collections::{BTreeMap, HashMap};
 use super::DOF_NAMES;
 use super::document::*;
 use super::path::{FieldPath, ModelError};
+use crate::geom::{cross, dot, norm, normalize, scale, sub};
 
 /// The most finite elements (shaft, frame) a model may ask for; larger requests are rejected
 /// before anything is allocated.
@@ -373,29 +374,6 @@ fn finite3(path: &FieldPath, v: [f64; 3]) -> Result<[f64; 3], ModelError> {
         finite(&path.index(i), *x)?;
     }
     Ok(v)
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    scale(a, 1.0 / norm(a))
 }
 
 struct Builder {
