@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 use whirl_solver::analysis::{self, ModeOptions, Modes};
 use whirl_solver::assembly::System;
 use whirl_solver::model::{FeModel, load_file, load_str};
-use whirl_solver::units::{SpeedUnit, parse_speed};
+use whirl_solver::units::{SpeedUnit, parse_speed, parse_speed_range};
 
 /// Whirl: rotordynamics — complex modes, whirl, critical speeds.
 #[derive(Parser)]
@@ -41,6 +41,32 @@ enum Command {
         /// Unit for frequencies in the table: rpm, Hz or rad/s.
         #[arg(long, default_value = "rad/s")]
         unit: String,
+    },
+    /// Campbell diagram: modes tracked over a speed range by their eigenvectors (NC2O).
+    Campbell {
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
+        /// Speed range start:stop:count, e.g. 0:10000rpm:101.
+        #[arg(long, default_value = "0:10000rpm:101")]
+        speeds: String,
+        /// Number of curves tracked (lowest modes).
+        #[arg(long, default_value = "12")]
+        modes: String,
+        /// Excitation orders for crossings, e.g. 1,2,0.5.
+        #[arg(long, default_value = "1")]
+        orders: String,
+        /// NC2O matching threshold in (0, 1].
+        #[arg(long, default_value = "0.7")]
+        threshold: String,
+        /// Print one JSON object.
+        #[arg(long, conflicts_with = "csv")]
+        json: bool,
+        /// Write the curve points to a CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Include the NC2O matrix of every step in the JSON.
+        #[arg(long)]
+        nc2o: bool,
     },
     /// Static deflection under gravity and the bearing reactions.
     Static {
@@ -91,6 +117,27 @@ pub fn run() -> ExitCode {
             unit,
         } => modes(model.as_deref(), &speed, &count, json, &unit),
         Command::Static { model, json } => statics(model.as_deref(), json),
+        Command::Campbell {
+            model,
+            speeds,
+            modes,
+            orders,
+            threshold,
+            json,
+            csv,
+            nc2o,
+        } => campbell(
+            model.as_deref(),
+            &CampbellArgs {
+                speeds,
+                modes,
+                orders,
+                threshold,
+                json,
+                csv,
+                nc2o,
+            },
+        ),
     };
     match result {
         Ok(text) => {
@@ -345,4 +392,151 @@ fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
         );
     }
     Ok(out.trim_end().to_owned())
+}
+
+struct CampbellArgs {
+    speeds: String,
+    modes: String,
+    orders: String,
+    threshold: String,
+    json: bool,
+    csv: Option<PathBuf>,
+    nc2o: bool,
+}
+
+fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
+    s.split(',')
+        .map(|o| match o.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+            _ => Err(user(format!(
+                "error: --orders: '{o}' is not a positive number (use e.g. 1,2,0.5)"
+            ))),
+        })
+        .collect()
+}
+
+fn campbell(path: Option<&Path>, a: &CampbellArgs) -> Result<String, Failure> {
+    let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
+    let modes = match a.modes.parse::<usize>() {
+        Ok(n) if n > 0 => n,
+        _ => {
+            return Err(user(format!(
+                "error: --modes '{}' must be a positive whole number",
+                a.modes
+            )));
+        }
+    };
+    let orders = parse_orders(&a.orders)?;
+    let threshold = match a.threshold.parse::<f64>() {
+        Ok(t) if t > 0.0 && t <= 1.0 => t,
+        _ => {
+            return Err(user(format!(
+                "error: --threshold '{}' must lie in (0, 1]",
+                a.threshold
+            )));
+        }
+    };
+    let (model, system) = load(path)?;
+    let opts = analysis::CampbellOptions {
+        modes,
+        threshold,
+        ..Default::default()
+    };
+    let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
+    let crossings = analysis::order_crossings(&c, &orders);
+    let onsets = analysis::instability_onsets(&c);
+    if let Some(file) = &a.csv {
+        let mut out = String::from("curve,speed_rad_s,wd_rad_s,sigma,zeta,log_dec,whirl\n");
+        for cu in &c.curves {
+            for p in &cu.points {
+                out += &format!(
+                    "{},{},{},{},{},{},{}\n",
+                    cu.id, p.speed, p.wd, p.sigma, p.zeta, p.log_dec, p.whirl
+                );
+            }
+        }
+        std::fs::write(file, out)
+            .map_err(|e| user(format!("error: --csv {}: {e}", file.display())))?;
+    }
+    if a.json {
+        let curves: Vec<Value> = c
+            .curves
+            .iter()
+            .map(|cu| {
+                let points: Vec<Value> = cu
+                    .points
+                    .iter()
+                    .map(|p| json!({"speed_rad_s": p.speed, "wd_rad_s": p.wd, "zeta": p.zeta, "log_dec": p.log_dec, "whirl": p.whirl.as_str()}))
+                    .collect();
+                json!({"id": cu.id, "points": points})
+            })
+            .collect();
+        let events: Vec<Value> = c
+            .events
+            .iter()
+            .map(|e| json!({"step": e.step, "kind": e.kind.as_str(), "curves": e.curves}))
+            .collect();
+        let crit: Vec<Value> = crossings
+            .iter()
+            .map(|x| json!({"order": x.order, "speed_rad_s": x.speed, "curve": x.curve, "whirl": x.whirl.as_str()}))
+            .collect();
+        let ons: Vec<Value> = onsets
+            .iter()
+            .map(|o| json!({"curve": o.curve, "speed_rad_s": o.speed}))
+            .collect();
+        let mut v = json!({"speeds_rad_s": c.speeds, "curves": curves, "events": events, "critical_speeds": crit, "instability_onsets": ons});
+        if a.nc2o {
+            v["nc2o"] = json!(c.nc2o.iter().map(|s| s.matrix.clone()).collect::<Vec<_>>());
+        }
+        return Ok(v.to_string());
+    }
+    let rpm = |w: f64| SpeedUnit::Rpm.from_rad_s(w);
+    let mut out = format!(
+        "CAMPBELL {} speeds ({} after subdivision), {:.1}–{:.1} rpm, {} curves\n{:>5} {:>5} {:>14} {:>14}\n",
+        speeds.len(),
+        c.speeds.len(),
+        rpm(speeds[0]),
+        rpm(*speeds.last().unwrap_or(&0.0)),
+        c.curves.len(),
+        "curve",
+        "whirl",
+        "wd first [rad/s]",
+        "wd last [rad/s]"
+    );
+    for cu in &c.curves {
+        let (f, l) = (&cu.points[0], &cu.points[cu.points.len() - 1]);
+        out += &format!(
+            "{:>5} {:>5} {:>14.3} {:>14.3}\n",
+            cu.id,
+            l.whirl.as_str(),
+            f.wd,
+            l.wd
+        );
+    }
+    for x in &crossings {
+        out += &format!(
+            "critical: {}X curve {} ({}) at {:.2} rpm = {:.3} rad/s\n",
+            x.order,
+            x.curve,
+            x.whirl,
+            rpm(x.speed),
+            x.speed
+        );
+    }
+    for o in &onsets {
+        out += &format!(
+            "instability onset: curve {} at {:.2} rpm = {:.3} rad/s\n",
+            o.curve,
+            rpm(o.speed),
+            o.speed
+        );
+    }
+    let count = |k: analysis::EventKind| c.events.iter().filter(|e| e.kind == k).count();
+    out += &format!(
+        "events: {} switched, {} veering, {} failed",
+        count(analysis::EventKind::Switched),
+        count(analysis::EventKind::Veering),
+        count(analysis::EventKind::Failed)
+    );
+    Ok(out)
 }

@@ -102,6 +102,46 @@ pub fn parse_speed(s: &str) -> Result<f64, SpeedError> {
     Ok(u.to_rad_s(v))
 }
 
+/// Parses a speed range `start:stop:count`, e.g. `0:10000rpm:101` (the unit of `stop` applies
+/// to a bare `start`), into `count` equally spaced speeds in rad/s.
+pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "speed range '{s}' must be start:stop:count, e.g. 0:10000rpm:101"
+        ));
+    }
+    let stop = parse_speed(parts[1]).map_err(|e| e.to_string())?;
+    let unit = parts[1]
+        .trim()
+        .trim_start_matches(|c: char| c.is_ascii_digit() || ".+-eE".contains(c));
+    let start = match parse_speed(parts[0]) {
+        Ok(v) => v,
+        Err(SpeedError::MissingUnit(_)) => {
+            parse_speed(&format!("{}{unit}", parts[0].trim())).map_err(|e| e.to_string())?
+        }
+        Err(e) => return Err(e.to_string()),
+    };
+    let count: usize = parts[2].trim().parse().map_err(|_| {
+        format!(
+            "speed range '{s}': count '{}' is not a whole number",
+            parts[2]
+        )
+    })?;
+    if count < 2 {
+        return Err(format!("speed range '{s}': count must be at least 2"));
+    }
+    if count > 100_000 {
+        return Err(format!("speed range '{s}': at most 100000 speeds"));
+    }
+    if stop <= start {
+        return Err(format!("speed range '{s}': stop must be above start"));
+    }
+    Ok((0..count)
+        .map(|i| start + (stop - start) * i as f64 / (count - 1) as f64)
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

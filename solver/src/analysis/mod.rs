@@ -1,9 +1,14 @@
 //! Analyses on an assembled system.
 
+pub mod campbell;
 pub mod modes;
 pub mod statics;
 pub mod summary;
 
+pub use campbell::{
+    Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
+    OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
+};
 pub use modes::{EnergyShares, Mode, ModeOptions, Modes, Orbit, SolveError, Whirl, modes};
 pub use statics::{BearingReaction, StaticResult, static_gravity};
 pub use summary::{RotorSummary, rotor_summaries};

@@ -142,6 +142,9 @@ pub struct ModeOptions {
     pub orbit_fraction: f64,
     /// A residual above this is reported as poor.
     pub residual_warning: f64,
+    /// Frequency scale of the state pencil (rad/s); by default √(‖K‖/‖M‖) at this speed.
+    /// A sweep fixes it so that state vectors of different speeds compare (NC2O).
+    pub scale: Option<f64>,
 }
 
 impl Default for ModeOptions {
@@ -150,6 +153,7 @@ impl Default for ModeOptions {
             count: None,
             orbit_fraction: 1e-6,
             residual_warning: 1e-8,
+            scale: None,
         }
     }
 }
@@ -210,7 +214,7 @@ pub fn modes(
     }
     let sm = system.at_speed(omega_ref);
     let (m, c, k) = (dense(&sm.m), dense(&sm.c), dense(&sm.k));
-    let scale = eigen::frequency_scale(&m, &k);
+    let scale = opts.scale.unwrap_or_else(|| eigen::frequency_scale(&m, &k));
     let pencil = Pencil::new(&m, &c, &k, scale);
     let pairs = eigen::dense_eigenpairs(&pencil)?;
 
@@ -318,9 +322,7 @@ fn make_mode(
     let right: Vec<c64> = p.right.iter().map(|v| *v * factor).collect();
     let left: Vec<c64> = p.left.iter().map(|v| *v / factor.conj()).collect();
 
-    let energy = energy_shares(model, system, &full);
-    let orbits = orbits(model, &full);
-    let whirl = label(&orbits, &energy, opts.orbit_fraction);
+    let (whirl, energy, orbits) = classify(model, system, &full, opts.orbit_fraction);
 
     let wd = lambda.im.max(0.0);
     let wn = lambda.norm();
@@ -349,6 +351,18 @@ fn make_mode(
         right,
         left,
     }
+}
+
+/// Whirl label, energy shares and orbits of a mode shape given on all full DOFs.
+pub fn classify(
+    model: &FeModel,
+    system: &System,
+    full: &[c64],
+    orbit_fraction: f64,
+) -> (Whirl, EnergyShares, Vec<Orbit>) {
+    let energy = energy_shares(model, system, full);
+    let orbits = orbits(model, full);
+    (label(&orbits, &energy, orbit_fraction), energy, orbits)
 }
 
 /// ‖(λ²M + λC̃ + K̃)q‖ / (‖K̃‖_F·‖q‖).

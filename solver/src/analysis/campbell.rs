@@ -1,0 +1,687 @@
+//! Campbell diagram (SPEC §5): complex modes over a list of reference speeds, connected into
+//! curves by their eigenvectors with the NC2O matrix, never by sorting frequencies.
+//!
+//! Between consecutive speeds k and k+1, with right φ and left ψ eigenvectors,
+//! N_ij = |ψᵢᴴBφ′ⱼ|·|ψ′ⱼᴴB′φᵢ| / (|ψᵢᴴBφᵢ|·|ψ′ⱼᴴB′φ′ⱼ|). Pairs above a threshold are matched
+//! one-to-one (largest first). A step whose tracked modes fail to match, or whose shapes mix
+//! between two close curves, is bisected (up to `max_depth` times). Repeated eigenvalues (an
+//! isotropic rotor at rest) have no unique eigenvectors: such a cluster is matched as a
+//! subspace, its basis rotated onto the next speed's vectors before N is formed.
+
+use faer::c64;
+
+use super::modes::{Mode, ModeOptions, SolveError, Whirl, classify, modes};
+use crate::assembly::{Sparse, System, dense};
+use crate::eigen;
+use crate::model::FeModel;
+
+/// Options of a Campbell sweep.
+#[derive(Debug, Clone)]
+pub struct CampbellOptions {
+    /// Number of curves to track (the lowest modes by ω_d).
+    pub modes: usize,
+    /// NC2O value above which two modes may be matched, in (0, 1].
+    pub threshold: f64,
+    /// How many times a step may be halved when tracking fails or curves veer.
+    pub max_depth: usize,
+    /// Extra modes solved above the tracked ones, so that curves entering from above are seen.
+    pub margin: usize,
+}
+
+impl Default for CampbellOptions {
+    fn default() -> Self {
+        Self {
+            modes: 12,
+            threshold: 0.7,
+            max_depth: 4,
+            margin: 4,
+        }
+    }
+}
+
+/// One point of a tracked curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurvePoint {
+    /// Index into [`Campbell::speeds`].
+    pub step: usize,
+    /// Reference speed, rad/s.
+    pub speed: f64,
+    /// Damped natural frequency, rad/s.
+    pub wd: f64,
+    /// Real part of the eigenvalue, 1/s.
+    pub sigma: f64,
+    /// Damping ratio.
+    pub zeta: f64,
+    /// Logarithmic decrement.
+    pub log_dec: f64,
+    /// Whirl label at this speed.
+    pub whirl: Whirl,
+}
+
+/// A tracked curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Curve id (index into [`Campbell::curves`]).
+    pub id: usize,
+    /// Points in speed order.
+    pub points: Vec<CurvePoint>,
+}
+
+/// What happened at a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// Two curves exchanged their frequency order (a crossing followed by shape).
+    Switched,
+    /// A tracked mode found no match even after subdivision; its curve ends.
+    Failed,
+    /// Two close curves exchanged shape content (veering).
+    Veering,
+    /// A curve starts (came into the computed window).
+    Entered,
+    /// A curve ends (left the computed window).
+    Ended,
+}
+
+impl EventKind {
+    /// Lower-case name, as in the CLI's JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EventKind::Switched => "switched",
+            EventKind::Failed => "failed",
+            EventKind::Veering => "veering",
+            EventKind::Entered => "entered",
+            EventKind::Ended => "ended",
+        }
+    }
+}
+
+/// A tracking event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Index into [`Campbell::speeds`] of the speed at the end of the step.
+    pub step: usize,
+    /// Kind.
+    pub kind: EventKind,
+    /// Curves involved.
+    pub curves: Vec<usize>,
+}
+
+/// The NC2O matrix of one step, rows at the step's start, columns at its end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nc2oStep {
+    /// Index into [`Campbell::speeds`] of the step's end.
+    pub step: usize,
+    /// Curve of each row (`None`: not tracked).
+    pub row_curves: Vec<Option<usize>>,
+    /// Curve of each column.
+    pub col_curves: Vec<Option<usize>>,
+    /// N, rows × columns.
+    pub matrix: Vec<Vec<f64>>,
+}
+
+/// A Campbell diagram.
+#[derive(Debug, Clone)]
+pub struct Campbell {
+    /// Reference speeds solved, including those inserted by subdivision, rad/s.
+    pub speeds: Vec<f64>,
+    /// Tracked curves.
+    pub curves: Vec<Curve>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// NC2O matrix of every step.
+    pub nc2o: Vec<Nc2oStep>,
+}
+
+/// Where a curve's damping first crosses zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Onset {
+    /// Curve id.
+    pub curve: usize,
+    /// Reference speed, rad/s.
+    pub speed: f64,
+}
+
+/// Reasons a sweep cannot start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CampbellError {
+    /// Empty or unsorted speeds.
+    #[error("{0}")]
+    Speeds(String),
+    /// An option out of range.
+    #[error("{0}")]
+    Option(String),
+    /// From the solver.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+/// Modes of one speed with their curve assignment.
+struct Step {
+    speed: f64,
+    m: Sparse,
+    modes: Vec<Mode>,
+    curve: Vec<Option<usize>>,
+}
+
+/// ψᴴBφ with B = blockdiag(I, M).
+fn bprod(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
+    let n = psi.len() / 2;
+    let mut s = c64::new(0.0, 0.0);
+    for i in 0..n {
+        s += psi[i].conj() * phi[i];
+    }
+    let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
+    for j in 0..n {
+        let pj = phi[n + j];
+        for p in cp[j]..cp[j + 1] {
+            s += psi[n + ri[p]].conj() * (pj * v[p]);
+        }
+    }
+    s
+}
+
+fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
+    nc2o_matrix(&a.modes, &a.m, &b.modes, &b.m)
+}
+
+/// The NC2O matrix (SPEC §5) between modes `a` (mass matrix `ma`) and modes `b` (`mb`), all
+/// solved with the same pencil scale.
+pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<f64>> {
+    let da: Vec<f64> = a
+        .iter()
+        .map(|m| bprod(ma, &m.left, &m.right).norm())
+        .collect();
+    let db: Vec<f64> = b
+        .iter()
+        .map(|m| bprod(mb, &m.left, &m.right).norm())
+        .collect();
+    a.iter()
+        .enumerate()
+        .map(|(i, mi)| {
+            b.iter()
+                .enumerate()
+                .map(|(j, mj)| {
+                    bprod(ma, &mi.left, &mj.right).norm() * bprod(mb, &mj.left, &mi.right).norm()
+                        / (da[i] * db[j])
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// One-to-one matching, largest N first, above the threshold.
+fn assign(n: &[Vec<f64>], threshold: f64) -> Vec<Option<usize>> {
+    let mut cand: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, row) in n.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            if v >= threshold {
+                cand.push((v, i, j));
+            }
+        }
+    }
+    cand.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let cols = n.first().map_or(0, Vec::len);
+    let mut row_of = vec![None; n.len()];
+    let mut used = vec![false; cols];
+    for (_, i, j) in cand {
+        if row_of[i].is_none() && !used[j] {
+            row_of[i] = Some(j);
+            used[j] = true;
+        }
+    }
+    row_of
+}
+
+struct Sweep<'a> {
+    model: &'a FeModel,
+    system: &'a System,
+    opts: &'a CampbellOptions,
+    mode_opts: ModeOptions,
+    steps: Vec<Step>,
+    events: Vec<Event>,
+    nc2o: Vec<Nc2oStep>,
+    next_curve: usize,
+}
+
+impl Sweep<'_> {
+    fn solve(&self, speed: f64) -> Result<Step, SolveError> {
+        let r = modes(self.model, self.system, speed, &self.mode_opts)?;
+        let window = self.opts.modes + self.opts.margin;
+        let modes: Vec<Mode> = r
+            .modes
+            .into_iter()
+            .filter(|m| !m.rigid_body)
+            .take(window)
+            .collect();
+        let curve = vec![None; modes.len()];
+        Ok(Step {
+            speed,
+            m: self.system.at_speed(speed).m,
+            modes,
+            curve,
+        })
+    }
+
+    /// Rotates each cluster of repeated eigenvalues of `a` onto the vectors of `b` that its
+    /// eigenspace contains, keeping ψᴴBφ = I inside the cluster, and relabels those modes.
+    fn align_clusters(&self, a: &mut Step, b: &Step) {
+        let n = a.modes.len();
+        let mut done = vec![false; n];
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            let li = a.modes[i].lambda;
+            let cl: Vec<usize> = (i..n)
+                .filter(|&j| (a.modes[j].lambda - li).norm() <= 1e-6 * li.norm().max(1e-12))
+                .collect();
+            for &j in &cl {
+                done[j] = true;
+            }
+            let c = cl.len();
+            if c < 2 {
+                continue;
+            }
+            // Coefficients of each b-vector in the cluster basis, and how much of it they hold.
+            let coef = |j: usize| -> Vec<c64> {
+                cl.iter()
+                    .map(|&k| bprod(&a.m, &a.modes[k].left, &b.modes[j].right))
+                    .collect()
+            };
+            let overlap = |j: usize| -> f64 {
+                let cf = coef(j);
+                let proj: f64 = (0..a.modes[cl[0]].right.len())
+                    .map(|t| {
+                        cl.iter()
+                            .zip(&cf)
+                            .fold(c64::new(0.0, 0.0), |s, (&k, w)| {
+                                s + a.modes[k].right[t] * *w
+                            })
+                            .norm_sqr()
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                let own = b.modes[j]
+                    .right
+                    .iter()
+                    .map(|x| x.norm_sqr())
+                    .sum::<f64>()
+                    .sqrt();
+                proj / own
+            };
+            let mut cands: Vec<(f64, usize)> =
+                (0..b.modes.len()).map(|j| (overlap(j), j)).collect();
+            cands.sort_by(|x, y| y.0.total_cmp(&x.0));
+            if cands.len() < c || cands[c - 1].0 < 0.5 {
+                continue;
+            }
+            let picked: Vec<usize> = cands[..c].iter().map(|x| x.1).collect();
+            let p = faer::Mat::<c64>::from_fn(c, c, |r, col| coef(picked[col])[r]);
+            use faer::linalg::solvers::DenseSolveCore;
+            let inv = p.partial_piv_lu().inverse();
+            if !inv.norm_max().is_finite() {
+                continue;
+            }
+            let old_r: Vec<Vec<c64>> = cl.iter().map(|&k| a.modes[k].right.clone()).collect();
+            let old_l: Vec<Vec<c64>> = cl.iter().map(|&k| a.modes[k].left.clone()).collect();
+            let len = old_r[0].len();
+            for (col, &k) in cl.iter().enumerate() {
+                // φ_new = Φ·P e_col, ψ_new = Ψ·P⁻ᴴ e_col.
+                let mut r = vec![c64::new(0.0, 0.0); len];
+                let mut l = vec![c64::new(0.0, 0.0); len];
+                for row in 0..c {
+                    let wr = p[(row, col)];
+                    let wl = inv[(col, row)].conj();
+                    for t in 0..len {
+                        r[t] += old_r[row][t] * wr;
+                        l[t] += old_l[row][t] * wl;
+                    }
+                }
+                let nd = self.system.dofs.n();
+                let full = self.system.dofs.expand(&r[..nd]);
+                let (whirl, energy, orbits) = classify(
+                    self.model,
+                    self.system,
+                    &full,
+                    self.mode_opts.orbit_fraction,
+                );
+                let md = &mut a.modes[k];
+                md.right = r;
+                md.left = l;
+                md.whirl = whirl;
+                md.energy = energy;
+                md.orbits = orbits;
+                md.shape = full
+                    .chunks(6)
+                    .map(|q| [q[0], q[1], q[2], q[3], q[4], q[5]])
+                    .collect();
+            }
+        }
+    }
+
+    /// Tracks from the last accepted step to `target`, bisecting when needed.
+    fn advance(&mut self, target: f64, depth: usize) -> Result<(), SolveError> {
+        let mut b = self.solve(target)?;
+        let mut a = self.steps.pop().expect("a first step");
+        self.align_clusters(&mut a, &b);
+        let n = nc2o(&a, &b);
+        let m = assign(&n, self.opts.threshold);
+        let tracked = self.opts.modes;
+        let failed: Vec<usize> = (0..a.modes.len())
+            .filter(|&i| i < tracked && m[i].is_none())
+            .collect();
+        let veer = veering_pairs(&a, &b, &n, &m, tracked);
+        if (!failed.is_empty() || !veer.is_empty()) && depth < self.opts.max_depth {
+            self.steps.push(a);
+            let mid = 0.5 * (self.steps.last().map_or(target, |s| s.speed) + target);
+            self.advance(mid, depth + 1)?;
+            return self.advance(target, depth + 1);
+        }
+        let step = self.steps.len() + 1;
+        // Carry curves over matches; start curves for new modes.
+        for (i, j) in m.iter().enumerate() {
+            if let Some(j) = *j {
+                b.curve[j] = a.curve[i];
+            }
+        }
+        for j in 0..b.modes.len() {
+            if b.curve[j].is_none() {
+                b.curve[j] = Some(self.next_curve);
+                self.next_curve += 1;
+                self.events.push(Event {
+                    step,
+                    kind: EventKind::Entered,
+                    curves: vec![self.next_curve - 1],
+                });
+            }
+        }
+        for (i, j) in m.iter().enumerate() {
+            if j.is_none() {
+                let kind = if failed.contains(&i) {
+                    EventKind::Failed
+                } else {
+                    EventKind::Ended
+                };
+                self.events.push(Event {
+                    step,
+                    kind,
+                    curves: a.curve[i].into_iter().collect(),
+                });
+            }
+        }
+        // A match that reverses the frequency order of two curves is a switch (a crossing).
+        // Equal frequencies (a degenerate pair, or no gyroscopic split) have no order to reverse.
+        let pairs: Vec<(usize, usize)> = m
+            .iter()
+            .enumerate()
+            .filter_map(|(i, j)| j.map(|j| (i, j)))
+            .collect();
+        let apart = |x: f64, y: f64| (x - y).abs() > 1e-7 * (x.abs() + y.abs());
+        for (x, &(i1, j1)) in pairs.iter().enumerate() {
+            for &(i2, j2) in &pairs[x + 1..] {
+                let (wa1, wa2, wb1, wb2) = (
+                    a.modes[i1].wd,
+                    a.modes[i2].wd,
+                    b.modes[j1].wd,
+                    b.modes[j2].wd,
+                );
+                let reversed = apart(wa1, wa2) && apart(wb1, wb2) && (wa1 < wa2) != (wb1 < wb2);
+                if reversed && (i1 < tracked || i2 < tracked) {
+                    self.events.push(Event {
+                        step,
+                        kind: EventKind::Switched,
+                        curves: [a.curve[i1], a.curve[i2]].into_iter().flatten().collect(),
+                    });
+                }
+            }
+        }
+        for (i1, i2) in veer {
+            let curves: Vec<usize> = [a.curve[i1], a.curve[i2]].into_iter().flatten().collect();
+            let repeat =
+                self.events.iter().rev().take(8).any(|e| {
+                    e.kind == EventKind::Veering && e.curves == curves && e.step + 1 >= step
+                });
+            if !repeat {
+                self.events.push(Event {
+                    step,
+                    kind: EventKind::Veering,
+                    curves,
+                });
+            }
+        }
+        self.nc2o.push(Nc2oStep {
+            step,
+            row_curves: a.curve.clone(),
+            col_curves: b.curve.clone(),
+            matrix: n,
+        });
+        self.steps.push(a);
+        self.steps.push(b);
+        Ok(())
+    }
+}
+
+/// Matched pairs (i1, i2) of tracked modes whose shapes mix (cross NC2O > 0.1) while their
+/// frequencies are within 10 % of each other.
+fn veering_pairs(
+    a: &Step,
+    b: &Step,
+    n: &[Vec<f64>],
+    m: &[Option<usize>],
+    tracked: usize,
+) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for i1 in 0..a.modes.len().min(tracked) {
+        let Some(j1) = m[i1] else { continue };
+        for i2 in i1 + 1..a.modes.len().min(tracked) {
+            let Some(j2) = m[i2] else { continue };
+            let cross = n[i1][j2].max(n[i2][j1]);
+            let (w1, w2) = (b.modes[j1].wd, b.modes[j2].wd);
+            let close = (w1 - w2).abs() < 0.1 * 0.5 * (w1 + w2);
+            if cross > 0.1 && close {
+                out.push((i1, i2));
+            }
+        }
+    }
+    out
+}
+
+/// Checks a speed list: at least two speeds, finite and strictly increasing.
+pub fn check_speeds(speeds: &[f64]) -> Result<(), CampbellError> {
+    if speeds.len() < 2 {
+        return Err(CampbellError::Speeds(
+            "a Campbell sweep needs at least two speeds".into(),
+        ));
+    }
+    if let Some(s) = speeds.iter().find(|s| !s.is_finite()) {
+        return Err(CampbellError::Speeds(format!("speed {s} is not finite")));
+    }
+    if let Some(w) = speeds.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(CampbellError::Speeds(format!(
+            "speeds must increase (got {} after {})",
+            w[1], w[0]
+        )));
+    }
+    Ok(())
+}
+
+/// The Campbell diagram over `speeds` (rad/s, increasing), dense eigensolver.
+pub fn campbell(
+    model: &FeModel,
+    system: &System,
+    speeds: &[f64],
+    opts: &CampbellOptions,
+) -> Result<Campbell, CampbellError> {
+    check_speeds(speeds)?;
+    if opts.modes == 0 {
+        return Err(CampbellError::Option(
+            "the number of tracked modes must be at least 1".into(),
+        ));
+    }
+    if !(opts.threshold > 0.0 && opts.threshold <= 1.0) {
+        return Err(CampbellError::Option(format!(
+            "the NC2O threshold must lie in (0, 1] (got {})",
+            opts.threshold
+        )));
+    }
+    // One frequency scale for the whole sweep, so that state vectors compare across speeds.
+    let sm = system.at_speed(speeds[0]);
+    let scale = eigen::frequency_scale(&dense(&sm.m), &dense(&sm.k));
+    let mut sw = Sweep {
+        model,
+        system,
+        opts,
+        mode_opts: ModeOptions {
+            scale: Some(scale),
+            ..ModeOptions::default()
+        },
+        steps: Vec::new(),
+        events: Vec::new(),
+        nc2o: Vec::new(),
+        next_curve: 0,
+    };
+    let mut first = sw.solve(speeds[0])?;
+    for (i, c) in first.curve.iter_mut().enumerate() {
+        *c = Some(i);
+    }
+    sw.next_curve = first.modes.len();
+    sw.steps.push(first);
+    for &s in &speeds[1..] {
+        sw.advance(s, 0)?;
+    }
+
+    // Curves from the per-step assignments; keep those that are ever among the tracked lowest.
+    let mut points: Vec<Vec<CurvePoint>> = vec![Vec::new(); sw.next_curve];
+    let mut keep = vec![false; sw.next_curve];
+    for (k, st) in sw.steps.iter().enumerate() {
+        for (j, (md, c)) in st.modes.iter().zip(&st.curve).enumerate() {
+            let Some(c) = *c else { continue };
+            keep[c] |= j < opts.modes;
+            points[c].push(CurvePoint {
+                step: k,
+                speed: st.speed,
+                wd: md.wd,
+                sigma: md.lambda.re,
+                zeta: md.zeta,
+                log_dec: md.log_dec,
+                whirl: md.whirl,
+            });
+        }
+    }
+    let mut new_id = vec![None; sw.next_curve];
+    let mut curves = Vec::new();
+    for (c, pts) in points.into_iter().enumerate() {
+        if keep[c] {
+            new_id[c] = Some(curves.len());
+            curves.push(Curve {
+                id: curves.len(),
+                points: pts,
+            });
+        }
+    }
+    let remap = |v: &[usize]| -> Vec<usize> { v.iter().filter_map(|&c| new_id[c]).collect() };
+    let events = sw
+        .events
+        .iter()
+        .filter_map(|e| {
+            let curves = remap(&e.curves);
+            (!curves.is_empty()).then_some(Event {
+                step: e.step,
+                kind: e.kind,
+                curves,
+            })
+        })
+        .collect();
+    let nc2o = sw
+        .nc2o
+        .into_iter()
+        .map(|s| Nc2oStep {
+            row_curves: s
+                .row_curves
+                .iter()
+                .map(|c| c.and_then(|c| new_id[c]))
+                .collect(),
+            col_curves: s
+                .col_curves
+                .iter()
+                .map(|c| c.and_then(|c| new_id[c]))
+                .collect(),
+            ..s
+        })
+        .collect();
+    Ok(Campbell {
+        speeds: sw.steps.iter().map(|s| s.speed).collect(),
+        curves,
+        events,
+        nc2o,
+    })
+}
+
+/// For every curve whose damping changes from positive to negative, the first such speed, by
+/// linear interpolation of σ between the last stable and the first unstable point. Damping
+/// ratios within ±1e-9 count as neither (undamped modes carry round-off in σ).
+pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
+    const MARGINAL: f64 = 1e-9;
+    let mut out = Vec::new();
+    for curve in &c.curves {
+        let mut last_stable: Option<&CurvePoint> = None;
+        for q in &curve.points {
+            if q.zeta > MARGINAL {
+                last_stable = Some(q);
+            } else if q.zeta < -MARGINAL {
+                if let Some(p) = last_stable {
+                    let t = -p.sigma / (q.sigma - p.sigma);
+                    out.push(Onset {
+                        curve: curve.id,
+                        speed: p.speed + t * (q.speed - p.speed),
+                    });
+                    break;
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| a.speed.total_cmp(&b.speed));
+    out
+}
+
+/// Where a tracked curve meets an excitation order line ω = n·Ω.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrderCrossing {
+    /// Excitation order n.
+    pub order: f64,
+    /// Reference speed, rad/s.
+    pub speed: f64,
+    /// Curve id.
+    pub curve: usize,
+    /// Whirl label of the curve there.
+    pub whirl: Whirl,
+}
+
+/// Intersections of every curve with the order lines, by linear interpolation of ω_d − nΩ
+/// between the bracketing points.
+pub fn order_crossings(c: &Campbell, orders: &[f64]) -> Vec<OrderCrossing> {
+    let mut out = Vec::new();
+    for &n in orders {
+        for curve in &c.curves {
+            for w in curve.points.windows(2) {
+                let (p, q) = (&w[0], &w[1]);
+                let (fp, fq) = (p.wd - n * p.speed, q.wd - n * q.speed);
+                if fp > 0.0 && fq <= 0.0 {
+                    let t = fp / (fp - fq);
+                    out.push(OrderCrossing {
+                        order: n,
+                        speed: p.speed + t * (q.speed - p.speed),
+                        curve: curve.id,
+                        whirl: if t < 0.5 { p.whirl } else { q.whirl },
+                    });
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| {
+        a.order
+            .total_cmp(&b.order)
+            .then(a.speed.total_cmp(&b.speed))
+    });
+    out
+}

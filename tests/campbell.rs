@@ -1,0 +1,228 @@
+//! Campbell diagrams with eigenvector tracking (SPEC §5) against the validation tables and
+//! analytic results.
+
+use whirl_solver::analysis::{self, CampbellOptions, EventKind, Whirl, campbell, nc2o_matrix};
+use whirl_validation::*;
+
+const RPM: f64 = std::f64::consts::PI / 30.0;
+
+fn speeds(stop_rpm: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| stop_rpm * RPM * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Friswell 5.9.1: the tracked curves at 0 and 4000 rpm are the validation table's modes, and
+/// every curve keeps one whirl label along the sweep (also at 0 rpm, where the isotropic pairs
+/// are degenerate and their basis is taken from the next speed).
+#[test]
+fn friswell_5_9_1_curves_match_table_and_keep_their_labels() {
+    let reference = friswell_reference();
+    let case = reference["case"]["friswell_5_9_1"].as_table().unwrap();
+    let (_, model, system) = load("friswell_5_9_1");
+    let opts = CampbellOptions {
+        modes: 7,
+        ..Default::default()
+    };
+    let c = campbell(&model, &system, &speeds(4000.0, 41), &opts).unwrap();
+    assert!(c.events.iter().all(|e| e.kind != EventKind::Failed));
+    let lateral: Vec<_> = c
+        .curves
+        .iter()
+        .filter(|cu| cu.points[0].whirl.is_lateral())
+        .collect();
+    assert_eq!(lateral.len(), 6);
+    for cu in &c.curves {
+        let w = cu.points[0].whirl;
+        assert!(
+            cu.points.iter().all(|p| p.whirl == w),
+            "curve {} changes label",
+            cu.id
+        );
+        assert_eq!(
+            cu.points.len(),
+            c.speeds.len(),
+            "curve {} spans the sweep",
+            cu.id
+        );
+    }
+    let mut at0: Vec<f64> = lateral.iter().map(|cu| cu.points[0].wd).collect();
+    at0.sort_by(f64::total_cmp);
+    for (got, want) in at0.iter().zip(floats(&case["rpm0"]["wd"])) {
+        assert!(rel(*got, want) < 5e-4, "{got} vs {want}");
+    }
+    let mut at4000: Vec<(f64, Whirl)> = lateral
+        .iter()
+        .map(|cu| {
+            (
+                cu.points.last().unwrap().wd,
+                cu.points.last().unwrap().whirl,
+            )
+        })
+        .collect();
+    at4000.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let labels = case["rpm4000"]["whirl"].as_array().unwrap();
+    for (i, want) in floats(&case["rpm4000"]["wd"]).iter().enumerate() {
+        assert!(rel(at4000[i].0, *want) < 5e-4, "{} vs {want}", at4000[i].0);
+        assert_eq!(at4000[i].1.as_str(), labels[i].as_str().unwrap());
+    }
+    // The torsional curve is followed through the falling third backward mode (716 → 600 rad/s).
+    let tr = c
+        .curves
+        .iter()
+        .find(|cu| cu.points[0].whirl == Whirl::Tr)
+        .unwrap();
+    assert!(tr.points.iter().all(|p| rel(p.wd, 650.41) < 5e-4));
+}
+
+/// A forward curve rising through a backward one (Friswell 5.9.9 to 20 000 rpm, near
+/// 635 rad/s) is followed straight through and reported as a switch; connecting by frequency
+/// order would swap the two labels after the crossing.
+#[test]
+fn crossing_is_followed_by_shape_not_by_frequency() {
+    let (_, model, system) = load("friswell_5_9_9");
+    let opts = CampbellOptions {
+        modes: 8,
+        ..Default::default()
+    };
+    let c = campbell(&model, &system, &speeds(20000.0, 81), &opts).unwrap();
+    let fw = c
+        .curves
+        .iter()
+        .find(|cu| cu.points[0].whirl == Whirl::Fw && rel(cu.points[0].wd, 630.73) < 1e-3)
+        .unwrap();
+    let bw = c
+        .curves
+        .iter()
+        .find(|cu| cu.points[0].whirl == Whirl::Bw && rel(cu.points[0].wd, 830.43) < 1e-3)
+        .unwrap();
+    let (f0, b0) = (fw.points[0].wd, bw.points[0].wd);
+    let (f1, b1) = (fw.points.last().unwrap().wd, bw.points.last().unwrap().wd);
+    assert!(
+        f0 < b0 && f1 > b1,
+        "the curves cross: FW {f0}→{f1}, BW {b0}→{b1}"
+    );
+    assert!(fw.points.iter().all(|p| p.whirl == Whirl::Fw));
+    assert!(bw.points.iter().all(|p| p.whirl == Whirl::Bw));
+    for w in fw.points.windows(2) {
+        assert!(
+            w[1].wd >= w[0].wd - 1e-9,
+            "the forward curve rises monotonically"
+        );
+    }
+    assert!(c.events.iter().any(|e| e.kind == EventKind::Switched
+        && e.curves.contains(&fw.id)
+        && e.curves.contains(&bw.id)));
+}
+
+/// NC2O of a step with itself is the identity (biorthonormal eigenvectors, repeated pairs
+/// included); over a small step its diagonal stays above 0.99.
+#[test]
+fn nc2o_identity_and_small_steps() {
+    let (_, model, system) = load("friswell_5_9_5");
+    for rpm in [0.0, 4000.0] {
+        let opts = analysis::ModeOptions {
+            scale: Some(1000.0),
+            ..Default::default()
+        };
+        let r = analysis::modes(&model, &system, rpm * RPM, &opts).unwrap();
+        let elastic: Vec<_> = r.modes.iter().filter(|m| !m.rigid_body).cloned().collect();
+        let m = system.at_speed(rpm * RPM).m;
+        let n = nc2o_matrix(&elastic, &m, &elastic, &m);
+        for (i, row) in n.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((v - want).abs() < 1e-10, "{rpm} rpm: N[{i}][{j}] = {v}");
+            }
+        }
+    }
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(4000.0, 201),
+        &CampbellOptions {
+            modes: 8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for s in &c.nc2o[1..] {
+        for (i, row) in s.matrix.iter().enumerate().take(8) {
+            let best = row.iter().cloned().fold(0.0, f64::max);
+            assert!(best > 0.99, "step {}: row {i} best match {best}", s.step);
+        }
+    }
+}
+
+/// The internal-damping Jeffcott's forward curve goes unstable at ω_n(1 + c_e/c_i) (0.5 %).
+#[test]
+fn instability_onset_of_internal_damping() {
+    let (_, model, system) = load("jeffcott_internal_damping");
+    let sp: Vec<f64> = (0..=50).map(|i| i as f64 * 20.0).collect();
+    let c = campbell(
+        &model,
+        &system,
+        &sp,
+        &CampbellOptions {
+            modes: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let onsets = analysis::instability_onsets(&c);
+    assert_eq!(onsets.len(), 1, "{onsets:?}");
+    let expected = (1e5f64).sqrt() * 1.5;
+    assert!(
+        rel(onsets[0].speed, expected) < 5e-3,
+        "{} vs {expected}",
+        onsets[0].speed
+    );
+    let curve = &c.curves[onsets[0].curve];
+    assert_eq!(curve.points.last().unwrap().whirl, Whirl::Fw);
+}
+
+#[test]
+fn bad_sweep_input_is_rejected() {
+    let (_, model, system) = load("jeffcott");
+    let ok = CampbellOptions::default();
+    assert!(
+        campbell(&model, &system, &[], &ok)
+            .unwrap_err()
+            .to_string()
+            .contains("at least two")
+    );
+    assert!(
+        campbell(&model, &system, &[100.0, 50.0], &ok)
+            .unwrap_err()
+            .to_string()
+            .contains("increase")
+    );
+    assert!(
+        campbell(&model, &system, &[0.0, f64::NAN], &ok)
+            .unwrap_err()
+            .to_string()
+            .contains("not finite")
+    );
+    let zero = CampbellOptions {
+        modes: 0,
+        ..Default::default()
+    };
+    assert!(
+        campbell(&model, &system, &[0.0, 1.0], &zero)
+            .unwrap_err()
+            .to_string()
+            .contains("at least 1")
+    );
+    for t in [0.0, 1.5, f64::NAN] {
+        let bad = CampbellOptions {
+            threshold: t,
+            ..Default::default()
+        };
+        assert!(
+            campbell(&model, &system, &[0.0, 1.0], &bad)
+                .unwrap_err()
+                .to_string()
+                .contains("(0, 1]")
+        );
+    }
+}
