@@ -226,3 +226,103 @@ fn bad_sweep_input_is_rejected() {
         );
     }
 }
+
+/// Critical speeds of the synchronous eigenproblem equal the crossings of the tracked curves
+/// with the 1X line (0.1 %) on every shipped model. For damped modes the two definitions differ
+/// by O(ζ²) (λ = iΩ exactly versus ω_d = Ω with σ ≠ 0), so the comparison covers the lightly
+/// damped ones: synchronous root and tracked mode both with ζ < 0.04 (ζ²/2 < 0.1 %). Heavily
+/// damped roots, and modes whose damping depends on the whirl speed (internal damping), are
+/// reported but not compared; each still needs a crossing within 1 %.
+#[test]
+fn critical_speeds_agree_with_campbell_crossings_on_every_shipped_model() {
+    let top = 6000.0 * RPM;
+    let mut names: Vec<String> = std::fs::read_dir(root().join("assets/models"))
+        .unwrap()
+        .filter_map(|e| {
+            e.ok()?
+                .path()
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    let mut compared = 0;
+    for name in names {
+        let (_, model, system) = load(&name);
+        let crit = analysis::critical_speeds(&model, &system, &[1.0], top).unwrap();
+        let c = campbell(
+            &model,
+            &system,
+            &speeds(6000.0, 61),
+            &CampbellOptions {
+                modes: 12,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let crossings = analysis::order_crossings(&c, &[1.0]);
+        for cs in crit
+            .iter()
+            .filter(|cs| cs.zeta.abs() < 0.04 && cs.speed < 0.98 * top)
+        {
+            let nearest = crossings
+                .iter()
+                .min_by(|a, b| rel(a.speed, cs.speed).total_cmp(&rel(b.speed, cs.speed)))
+                .unwrap_or_else(|| panic!("{name}: no 1X crossing at all"));
+            let gap = rel(nearest.speed, cs.speed);
+            assert!(
+                gap < 1e-2,
+                "{name}: critical {:.3} rad/s has no Campbell crossing near it",
+                cs.speed
+            );
+            // The tracked mode's own damping where it crosses the order line.
+            let curve = &c.curves[nearest.curve];
+            let at = curve
+                .points
+                .iter()
+                .min_by(|a, b| {
+                    (a.speed - nearest.speed)
+                        .abs()
+                        .total_cmp(&(b.speed - nearest.speed).abs())
+                })
+                .unwrap();
+            // With rotating (internal) damping the circulatory term shifts ω_d of the tracked
+            // mode at first order in c_i, while λ = iΩ sees no internal damping in forward
+            // synchronous whirl: the two definitions part by more than ζ²/2 (Jeffcott with
+            // c_e = 200, c_i = 400: ω_d² = ω_n² + σ² + (c_e + c_i)σ/m versus
+            // (Re Ω)² = ω_n² − σ²).
+            let rotating_damping = !model.internal_dampers.is_empty()
+                || model.rotors.iter().any(|r| r.internal_beta > 0.0);
+            if at.zeta.abs() >= 0.04 || rotating_damping {
+                continue;
+            }
+            assert!(
+                gap < 1e-3,
+                "{name}: critical {:.3} rad/s (ζ {:.3}) vs Campbell {:.3} rad/s ({gap:.2e})",
+                cs.speed,
+                cs.zeta,
+                nearest.speed
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 15, "only {compared} critical speeds compared");
+}
+
+/// The undamped Friswell 5.9.1 critical speeds are real roots (ζ = 0) with whirl labels.
+#[test]
+fn undamped_critical_speeds_are_real() {
+    let (_, model, system) = load("friswell_5_9_1");
+    let crit = analysis::critical_speeds(&model, &system, &[1.0, 2.0], 6000.0 * RPM).unwrap();
+    assert!(crit.iter().all(|c| c.zeta.abs() < 1e-9));
+    let first = crit
+        .iter()
+        .find(|c| c.order == 1.0 && c.whirl == Whirl::Fw)
+        .unwrap();
+    let half = crit
+        .iter()
+        .find(|c| c.order == 2.0 && c.whirl == Whirl::Fw)
+        .unwrap();
+    // The 2X forward critical sits where the forward curve meets ω = 2Ω: near half the 1X speed.
+    assert!(half.speed < first.speed && half.speed > 0.45 * first.speed);
+}

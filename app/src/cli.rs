@@ -68,6 +68,20 @@ enum Command {
         #[arg(long)]
         nc2o: bool,
     },
+    /// Critical speeds from the synchronous eigenproblem, with their damping.
+    Critical {
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
+        /// Excitation orders, e.g. 1,2,0.5.
+        #[arg(long, default_value = "1")]
+        orders: String,
+        /// Highest speed reported, with a unit.
+        #[arg(long, default_value = "30000rpm")]
+        max: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Static deflection under gravity and the bearing reactions.
     Static {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -117,6 +131,12 @@ pub fn run() -> ExitCode {
             unit,
         } => modes(model.as_deref(), &speed, &count, json, &unit),
         Command::Static { model, json } => statics(model.as_deref(), json),
+        Command::Critical {
+            model,
+            orders,
+            max,
+            json,
+        } => critical(model.as_deref(), &orders, &max, json),
         Command::Campbell {
             model,
             speeds,
@@ -539,4 +559,33 @@ fn campbell(path: Option<&Path>, a: &CampbellArgs) -> Result<String, Failure> {
         count(analysis::EventKind::Failed)
     );
     Ok(out)
+}
+
+fn critical(path: Option<&Path>, orders: &str, max: &str, json: bool) -> Result<String, Failure> {
+    let orders = parse_orders(orders)?;
+    let max = parse_speed(max).map_err(|e| user(format!("error: --max: {e}")))?;
+    let (model, system) = load(path)?;
+    let cs = analysis::critical_speeds(&model, &system, &orders, max).map_err(solver)?;
+    if json {
+        let list: Vec<Value> = cs
+            .iter()
+            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta, "whirl": c.whirl.as_str()}))
+            .collect();
+        return Ok(json!({"critical_speeds": list}).to_string());
+    }
+    let mut out = format!(
+        "CRITICAL SPEEDS (synchronous eigenproblem)\n{:>6} {:>14} {:>12} {:>10} {:>6}\n",
+        "order", "speed [rpm]", "[rad/s]", "zeta", "whirl"
+    );
+    for c in &cs {
+        out += &format!(
+            "{:>6} {:>14.2} {:>12.4} {:>10.5} {:>6}\n",
+            c.order,
+            SpeedUnit::Rpm.from_rad_s(c.speed),
+            c.speed,
+            c.zeta,
+            c.whirl.as_str()
+        );
+    }
+    Ok(out.trim_end().to_owned())
 }

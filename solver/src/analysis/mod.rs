@@ -1,6 +1,7 @@
 //! Analyses on an assembled system.
 
 pub mod campbell;
+pub mod critical;
 pub mod modes;
 pub mod statics;
 pub mod summary;
@@ -9,6 +10,7 @@ pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
     OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
 };
+pub use critical::{CriticalSpeed, critical_speeds};
 pub use modes::{EnergyShares, Mode, ModeOptions, Modes, Orbit, SolveError, Whirl, modes};
 pub use statics::{BearingReaction, StaticResult, static_gravity};
 pub use summary::{RotorSummary, rotor_summaries};

@@ -416,16 +416,26 @@ impl System {
         offset + ratio * omega_ref
     }
 
+    /// M, C, K with the bearings read at reference speed `omega_ref` but without any rotor
+    /// speed terms (G, Kc): the parts from which the synchronous problem is built.
+    pub fn at_speed_bearings_only(&self, omega_ref: f64) -> SpeedMatrices {
+        self.speed_matrices(omega_ref, false)
+    }
+
     /// The system matrices at a reference speed (SPEC §2): M, C̃ = C + Σ Ω_j G_j (+ bearings),
     /// K̃ = K + Σ Ω_j Kc_j (+ bearings).
     pub fn at_speed(&self, omega_ref: f64) -> SpeedMatrices {
+        self.speed_matrices(omega_ref, true)
+    }
+
+    fn speed_matrices(&self, omega_ref: f64, rotor_terms: bool) -> SpeedMatrices {
         let n = self.dofs.n();
         let mut m = triplets(&self.m, 1.0);
         let mut c = triplets(&self.c, 1.0);
         let mut k = triplets(&self.k, 1.0);
         for (j, r) in self.rotors.iter().enumerate() {
             let w = self.rotor_speed(j, omega_ref);
-            if w != 0.0 {
+            if rotor_terms && w != 0.0 {
                 c.extend(triplets(&r.g, w));
                 k.extend(triplets(&r.kc, w));
             }

@@ -99,6 +99,48 @@ fn qz_params() -> gevd::GevdParams {
     p
 }
 
+/// Eigenvalues (α, β) and right eigenvectors of a complex pencil (A, B), with the same QZ
+/// parameters as the real path.
+#[allow(clippy::type_complexity)]
+pub fn dense_complex_gevd(
+    mut a: Mat<c64>,
+    mut b: Mat<c64>,
+) -> Result<(Vec<c64>, Vec<c64>, Mat<c64>), EigenError> {
+    let n = a.nrows();
+    let mut s = faer::diag::Diag::<c64>::zeros(n);
+    let mut beta = faer::diag::Diag::<c64>::zeros(n);
+    let mut ur = Mat::<c64>::zeros(n, n);
+    let par = Par::Seq;
+    let scratch = gevd::gevd_scratch::<c64>(
+        n,
+        faer::linalg::evd::ComputeEigenvectors::No,
+        faer::linalg::evd::ComputeEigenvectors::Yes,
+        par,
+        Default::default(),
+    )
+    .or(faer::linalg::temp_mat_scratch::<c64>(n + 8, 8));
+    let mut mem = MemBuffer::new(scratch);
+    let mut p = <gevd::GevdParams as faer::Auto<c64>>::auto();
+    p.schur.blocking_threshold = usize::MAX;
+    gevd::gevd_cplx(
+        a.as_mut(),
+        b.as_mut(),
+        s.as_mut(),
+        beta.as_mut(),
+        None,
+        Some(ur.as_mut()),
+        par,
+        MemStack::new(&mut mem),
+        p.into(),
+    )
+    .map_err(|_| EigenError::NoConvergence)?;
+    Ok((
+        (0..n).map(|i| s[i]).collect(),
+        (0..n).map(|i| beta[i]).collect(),
+        ur,
+    ))
+}
+
 /// All finite eigenpairs of the pencil with Im λ ≥ 0 (one of each conjugate pair), with
 /// left eigenvectors biorthonormalised within clusters of repeated eigenvalues.
 pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
@@ -175,6 +217,61 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
     Ok(pairs)
 }
 
+/// P = Yᴴ B X for one cluster; Y ← Y P⁻ᴴ gives Yᴴ B X = I. Returns false (and leaves the
+/// vectors alone) when P is numerically singular.
+fn biorthonormalise_cluster(p: &Pencil, pairs: &mut [StatePair], idx: &[usize]) -> bool {
+    let k = idx.len();
+    let pm = Mat::<c64>::from_fn(k, k, |i, j| {
+        p.b_product(&pairs[idx[i]].left, &pairs[idx[j]].right)
+    });
+    let Ok(sv) = pm.singular_values() else {
+        return false;
+    };
+    let (smax, smin) = (sv[0], sv[k - 1]);
+    if !(smin.is_finite() && smax.is_finite() && smin > 1e-10 * smax && smin > 0.0) {
+        return false;
+    }
+    let inv_h = pm.partial_piv_lu().inverse().adjoint().to_owned();
+    let old: Vec<Vec<c64>> = idx.iter().map(|&i| pairs[i].left.clone()).collect();
+    let n2 = old[0].len();
+    for (c, &pi) in idx.iter().enumerate() {
+        let mut v = vec![c64::new(0.0, 0.0); n2];
+        for (r, o) in old.iter().enumerate() {
+            let w = inv_h[(r, c)];
+            for t in 0..n2 {
+                v[t] += o[t] * w;
+            }
+        }
+        pairs[pi].left = v;
+    }
+    true
+}
+
+/// Left vectors of a cluster from (A − μB)ᴴ ψ = Bᴴ φᵢ with μ next to the cluster's
+/// eigenvalue: the solutions are dominated by the left eigenspace, one per right vector.
+fn left_by_inverse_iteration(p: &Pencil, pairs: &mut [StatePair], idx: &[usize]) {
+    let n2 = p.a.nrows();
+    let lam = pairs[idx[0]].lambda / p.scale;
+    let mu = lam + c64::new(1e-9, 1e-9) * lam.norm().max(1.0);
+    let shifted = Mat::<c64>::from_fn(n2, n2, |i, j| {
+        c64::new(p.a[(j, i)], 0.0) - mu.conj() * p.b[(j, i)]
+    });
+    let lu = shifted.partial_piv_lu();
+    for &pi in idx {
+        let rhs = Mat::<c64>::from_fn(n2, 1, |i, _| {
+            (0..n2).fold(c64::new(0.0, 0.0), |s, j| {
+                s + pairs[pi].right[j] * p.b[(j, i)]
+            })
+        });
+        use faer::linalg::solvers::Solve;
+        let x = lu.solve(&rhs);
+        let norm = (0..n2).map(|i| x[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+        if norm.is_finite() && norm > 0.0 {
+            pairs[pi].left = (0..n2).map(|i| x[(i, 0)] / norm).collect();
+        }
+    }
+}
+
 /// Makes ψᵢᴴBφⱼ = δᵢⱼ within each cluster of (numerically) equal eigenvalues, where QZ
 /// returns an arbitrary basis of the left and right eigenspaces.
 fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
@@ -195,39 +292,12 @@ fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
         while end < order.len() && (pairs[order[end]].lambda - l0).norm() <= tol * size {
             end += 1;
         }
-        let idx = &order[start..end];
-        let k = idx.len();
-        // P = Yᴴ B X; Y ← Y P⁻ᴴ gives Yᴴ B X = I.
-        let pm = Mat::<c64>::from_fn(k, k, |i, j| {
-            p.b_product(&pairs[idx[i]].left, &pairs[idx[j]].right)
-        });
-        let det_ok = if k == 1 {
-            pm[(0, 0)].norm() > 0.0
-        } else {
-            true
-        };
-        if det_ok {
-            let inv = if k == 1 {
-                Mat::from_fn(1, 1, |_, _| c64::new(1.0, 0.0) / pm[(0, 0)])
-            } else {
-                pm.partial_piv_lu().inverse()
-            };
-            let inv_h = inv.adjoint().to_owned();
-            let old: Vec<Vec<c64>> = idx.iter().map(|&i| pairs[i].left.clone()).collect();
-            let finite = inv_h.norm_max().is_finite();
-            if finite {
-                for (c, &pi) in idx.iter().enumerate() {
-                    let n2 = old[0].len();
-                    let mut v = vec![c64::new(0.0, 0.0); n2];
-                    for (r, o) in old.iter().enumerate() {
-                        let w = inv_h[(r, c)];
-                        for t in 0..n2 {
-                            v[t] += o[t] * w;
-                        }
-                    }
-                    pairs[pi].left = v;
-                }
-            }
+        let idx: Vec<usize> = order[start..end].to_vec();
+        if !biorthonormalise_cluster(p, pairs, &idx) {
+            // QZ can return a degenerate left basis for a repeated eigenvalue (the same vector
+            // twice); rebuild it by one step of inverse iteration on the adjoint pencil.
+            left_by_inverse_iteration(p, pairs, &idx);
+            biorthonormalise_cluster(p, pairs, &idx);
         }
         start = end;
     }
