@@ -326,3 +326,26 @@ fn undamped_critical_speeds_are_real() {
     // The 2X forward critical sits where the forward curve meets ω = 2Ω: near half the 1X speed.
     assert!(half.speed < first.speed && half.speed > 0.45 * first.speed);
 }
+
+/// Undamped critical speed map: a Jeffcott rotor's 1X critical is √(k/m) for every bearing
+/// stiffness k, and the Friswell 5.9.1 map at its own k = 1 MN/m equals its critical speeds.
+#[test]
+fn undamped_critical_speed_map() {
+    let (_, model, _) = load("jeffcott_internal_damping");
+    let ks = [1e4, 1e5, 1e6, 1e7];
+    let map = analysis::ucs_map(&model, &ks, 2).unwrap();
+    for (k, cs) in ks.iter().zip(&map.critical_speeds) {
+        assert_eq!(cs.len(), 2);
+        for w in cs {
+            assert!(rel(*w, (k / 10.0).sqrt()) < 1e-9, "k = {k}: {w}");
+        }
+    }
+    let (_, model, system) = load("friswell_5_9_1");
+    let map = analysis::ucs_map(&model, &[1e6], 4).unwrap();
+    let crit = analysis::critical_speeds(&model, &system, &[1.0], f64::INFINITY).unwrap();
+    for (a, b) in map.critical_speeds[0].iter().zip(crit.iter()) {
+        assert!(rel(*a, b.speed) < 1e-9, "{a} vs {}", b.speed);
+    }
+    assert_eq!(map.bearings.len(), 2);
+    assert_eq!(map.bearings[0].kxx, vec![1e6]);
+}

@@ -82,6 +82,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Undamped critical speed map: 1X critical speeds against bearing stiffness.
+    Ucs {
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
+        /// Stiffness range start:stop:count (N/m), log-spaced, e.g. 1e5:1e9:40.
+        #[arg(long, default_value = "1e5:1e9:40")]
+        stiffness: String,
+        /// Critical speeds per stiffness.
+        #[arg(long, default_value = "4")]
+        modes: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Static deflection under gravity and the bearing reactions.
     Static {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -131,6 +145,12 @@ pub fn run() -> ExitCode {
             unit,
         } => modes(model.as_deref(), &speed, &count, json, &unit),
         Command::Static { model, json } => statics(model.as_deref(), json),
+        Command::Ucs {
+            model,
+            stiffness,
+            modes,
+            json,
+        } => ucs(model.as_deref(), &stiffness, &modes, json),
         Command::Critical {
             model,
             orders,
@@ -586,6 +606,44 @@ fn critical(path: Option<&Path>, orders: &str, max: &str, json: bool) -> Result<
             c.zeta,
             c.whirl.as_str()
         );
+    }
+    Ok(out.trim_end().to_owned())
+}
+
+fn parse_log_range(s: &str) -> Result<Vec<f64>, Failure> {
+    let bad = || user(format!("error: --stiffness '{s}' must be start:stop:count with 0 < start < stop, count ≥ 2 (e.g. 1e5:1e9:40)"));
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let (a, b) = (parts[0].trim().parse::<f64>().map_err(|_| bad())?, parts[1].trim().parse::<f64>().map_err(|_| bad())?);
+    let n: usize = parts[2].trim().parse().map_err(|_| bad())?;
+    if !(a > 0.0 && b > a && b.is_finite()) || !(2..=10_000).contains(&n) {
+        return Err(bad());
+    }
+    Ok((0..n).map(|i| a * (b / a).powf(i as f64 / (n - 1) as f64)).collect())
+}
+
+fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<String, Failure> {
+    let ks = parse_log_range(stiffness)?;
+    let count = match modes.parse::<usize>() {
+        Ok(n) if n > 0 => n,
+        _ => return Err(user(format!("error: --modes '{modes}' must be a positive whole number"))),
+    };
+    let (model, _) = load(path)?;
+    let map = analysis::ucs_map(&model, &ks, count).map_err(solver)?;
+    if json {
+        let bearings: Vec<Value> = map
+            .bearings
+            .iter()
+            .map(|b| json!({"name": b.name, "speeds_rad_s": b.speeds, "kxx": b.kxx, "kyy": b.kyy}))
+            .collect();
+        return Ok(json!({"stiffness_n_m": map.stiffness, "critical_speeds_rad_s": map.critical_speeds, "bearings": bearings}).to_string());
+    }
+    let mut out = String::from("UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\nk [N/m]        critical speeds [rpm]\n");
+    for (k, cs) in map.stiffness.iter().zip(&map.critical_speeds) {
+        let list: Vec<String> = cs.iter().map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w))).collect();
+        out += &format!("{k:<14.4e} {}\n", list.join("  "));
     }
     Ok(out.trim_end().to_owned())
 }

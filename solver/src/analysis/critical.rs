@@ -146,3 +146,91 @@ pub fn critical_speeds(
     });
     Ok(out)
 }
+
+/// An undamped critical speed map: critical speeds against a common bearing stiffness.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UcsMap {
+    /// Bearing stiffness values, N/m.
+    pub stiffness: Vec<f64>,
+    /// For each stiffness, the lowest 1X critical speeds, rad/s.
+    pub critical_speeds: Vec<Vec<f64>>,
+    /// The real bearings' direct stiffnesses against speed, for overlay.
+    pub bearings: Vec<BearingCurve>,
+}
+
+/// A bearing's direct stiffness against rotor speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BearingCurve {
+    /// Bearing name.
+    pub name: String,
+    /// Reference speeds, rad/s (one point, speed 0, for a constant bearing).
+    pub speeds: Vec<f64>,
+    /// k_xx at those speeds, N/m.
+    pub kxx: Vec<f64>,
+    /// k_yy at those speeds, N/m.
+    pub kyy: Vec<f64>,
+}
+
+/// The undamped critical speed map: every bearing replaced by an isotropic spring of stiffness
+/// k (no cross-coupling, no damping), all other damping removed, and the lowest `count`
+/// forward and backward 1X critical speeds found for each k.
+pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMap, SolveError> {
+    let mut undamped = model.clone();
+    for r in &mut undamped.rotors {
+        r.rayleigh = Default::default();
+        r.internal_beta = 0.0;
+    }
+    undamped.internal_dampers.clear();
+    undamped.stator_rayleigh = Default::default();
+    for s in &mut undamped.springs {
+        s.c = [0.0; 6];
+    }
+    let mut critical = Vec::with_capacity(stiffness.len());
+    for &k in stiffness {
+        let mut m = undamped.clone();
+        for b in &mut m.bearings {
+            let keep = b.rows[0].0;
+            let mut row = [0.0; 14];
+            row[0] = k;
+            row[3] = k;
+            // Axial, tilt and torsional supports stay as they are (constant at speed 0).
+            row[10] = keep[10];
+            row[12] = keep[12];
+            row[13] = keep[13];
+            b.speeds.clear();
+            b.rows = vec![crate::model::BearingCoefs(row)];
+        }
+        let system = System::assemble(&m);
+        let cs = critical_speeds(&m, &system, &[1.0], f64::INFINITY)?;
+        let mut v: Vec<f64> = cs.iter().filter(|c| c.whirl.is_lateral()).map(|c| c.speed).collect();
+        v.sort_by(f64::total_cmp);
+        v.truncate(count);
+        critical.push(v);
+    }
+    let bearings = model
+        .bearings
+        .iter()
+        .map(|b| {
+            let r = &model.rotors[b.rotor];
+            // Table speeds are rotor speeds; plot against the reference speed.
+            let speeds: Vec<f64> = if b.speeds.is_empty() {
+                vec![0.0]
+            } else if r.speed_ratio != 0.0 {
+                b.speeds.iter().map(|s| (s - r.speed_offset) / r.speed_ratio).collect()
+            } else {
+                b.speeds.clone()
+            };
+            BearingCurve {
+                name: b.name.clone(),
+                speeds,
+                kxx: b.rows.iter().map(|r| r.0[0]).collect(),
+                kyy: b.rows.iter().map(|r| r.0[3]).collect(),
+            }
+        })
+        .collect();
+    Ok(UcsMap {
+        stiffness: stiffness.to_vec(),
+        critical_speeds: critical,
+        bearings,
+    })
+}

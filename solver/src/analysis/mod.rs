@@ -10,7 +10,7 @@ pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
     OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
 };
-pub use critical::{CriticalSpeed, critical_speeds};
+pub use critical::{BearingCurve, CriticalSpeed, UcsMap, critical_speeds, ucs_map};
 pub use modes::{EnergyShares, Mode, ModeOptions, Modes, Orbit, SolveError, Whirl, modes};
 pub use statics::{BearingReaction, StaticResult, static_gravity};
 pub use summary::{RotorSummary, rotor_summaries};
