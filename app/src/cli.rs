@@ -14,8 +14,9 @@ use whirl_solver::units::{SpeedUnit, parse_speed, parse_speed_range};
 #[derive(Parser)]
 #[command(name = "whirl", version, about)]
 struct Cli {
+    /// Without a command: the modes of the built-in Friswell 5.9.1 rotor at 4000 rpm.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -135,7 +136,14 @@ pub fn run() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
-    let result = match cli.command {
+    let command = cli.command.unwrap_or(Command::Modes {
+        model: None,
+        speed: "4000rpm".into(),
+        count: "12".into(),
+        json: false,
+        unit: "rad/s".into(),
+    });
+    let result = match command {
         Command::Check { model } => check(model.as_deref()),
         Command::Modes {
             model,
@@ -611,24 +619,37 @@ fn critical(path: Option<&Path>, orders: &str, max: &str, json: bool) -> Result<
 }
 
 fn parse_log_range(s: &str) -> Result<Vec<f64>, Failure> {
-    let bad = || user(format!("error: --stiffness '{s}' must be start:stop:count with 0 < start < stop, count ≥ 2 (e.g. 1e5:1e9:40)"));
+    let bad = || {
+        user(format!(
+            "error: --stiffness '{s}' must be start:stop:count with 0 < start < stop, count ≥ 2 (e.g. 1e5:1e9:40)"
+        ))
+    };
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() != 3 {
         return Err(bad());
     }
-    let (a, b) = (parts[0].trim().parse::<f64>().map_err(|_| bad())?, parts[1].trim().parse::<f64>().map_err(|_| bad())?);
+    let (a, b) = (
+        parts[0].trim().parse::<f64>().map_err(|_| bad())?,
+        parts[1].trim().parse::<f64>().map_err(|_| bad())?,
+    );
     let n: usize = parts[2].trim().parse().map_err(|_| bad())?;
     if !(a > 0.0 && b > a && b.is_finite()) || !(2..=10_000).contains(&n) {
         return Err(bad());
     }
-    Ok((0..n).map(|i| a * (b / a).powf(i as f64 / (n - 1) as f64)).collect())
+    Ok((0..n)
+        .map(|i| a * (b / a).powf(i as f64 / (n - 1) as f64))
+        .collect())
 }
 
 fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<String, Failure> {
     let ks = parse_log_range(stiffness)?;
     let count = match modes.parse::<usize>() {
         Ok(n) if n > 0 => n,
-        _ => return Err(user(format!("error: --modes '{modes}' must be a positive whole number"))),
+        _ => {
+            return Err(user(format!(
+                "error: --modes '{modes}' must be a positive whole number"
+            )));
+        }
     };
     let (model, _) = load(path)?;
     let map = analysis::ucs_map(&model, &ks, count).map_err(solver)?;
@@ -640,9 +661,14 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
             .collect();
         return Ok(json!({"stiffness_n_m": map.stiffness, "critical_speeds_rad_s": map.critical_speeds, "bearings": bearings}).to_string());
     }
-    let mut out = String::from("UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\nk [N/m]        critical speeds [rpm]\n");
+    let mut out = String::from(
+        "UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\nk [N/m]        critical speeds [rpm]\n",
+    );
     for (k, cs) in map.stiffness.iter().zip(&map.critical_speeds) {
-        let list: Vec<String> = cs.iter().map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w))).collect();
+        let list: Vec<String> = cs
+            .iter()
+            .map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w)))
+            .collect();
         out += &format!("{k:<14.4e} {}\n", list.join("  "));
     }
     Ok(out.trim_end().to_owned())

@@ -176,7 +176,18 @@ fn static_reports_reactions() {
 
 #[test]
 fn campbell_json_contract() {
-    let v = json(&["campbell", "assets/models/friswell_5_9_1.toml", "--speeds", "0:4000rpm:21", "--modes", "6", "--orders", "1,2", "--json", "--nc2o"]);
+    let v = json(&[
+        "campbell",
+        "assets/models/friswell_5_9_1.toml",
+        "--speeds",
+        "0:4000rpm:21",
+        "--modes",
+        "6",
+        "--orders",
+        "1,2",
+        "--json",
+        "--nc2o",
+    ]);
     let speeds = v["speeds_rad_s"].as_array().unwrap();
     assert!(speeds.len() >= 21);
     let curves = v["curves"].as_array().unwrap();
@@ -191,24 +202,49 @@ fn campbell_json_contract() {
         }
     }
     for e in v["events"].as_array().unwrap() {
-        assert!(["switched", "failed", "veering", "entered", "ended"].contains(&e["kind"].as_str().unwrap()));
+        assert!(
+            ["switched", "failed", "veering", "entered", "ended"]
+                .contains(&e["kind"].as_str().unwrap())
+        );
         assert!(e["step"].is_u64() && e["curves"].is_array());
     }
     let crit = v["critical_speeds"].as_array().unwrap();
     assert!(crit.iter().any(|c| c["order"] == 1.0) && crit.iter().any(|c| c["order"] == 2.0));
     // The first forward 1X crossing is Friswell 5.9.1's first forward critical (≈ 86.9 rad/s).
-    let fw = crit.iter().find(|c| c["order"] == 1.0 && c["whirl"] == "FW").unwrap();
+    let fw = crit
+        .iter()
+        .find(|c| c["order"] == 1.0 && c["whirl"] == "FW")
+        .unwrap();
     assert!((fw["speed_rad_s"].as_f64().unwrap() - 86.90).abs() < 0.1);
-    assert!(v["instability_onsets"].as_array().unwrap().is_empty(), "undamped: no onsets");
+    assert!(
+        v["instability_onsets"].as_array().unwrap().is_empty(),
+        "undamped: no onsets"
+    );
     assert_eq!(v["nc2o"].as_array().unwrap().len(), speeds.len() - 1);
 }
 
 #[test]
 fn critical_and_ucs_json() {
-    let v = json(&["critical", "assets/models/friswell_5_9_1.toml", "--orders", "1", "--max", "3000rpm", "--json"]);
+    let v = json(&[
+        "critical",
+        "assets/models/friswell_5_9_1.toml",
+        "--orders",
+        "1",
+        "--max",
+        "3000rpm",
+        "--json",
+    ]);
     let list = v["critical_speeds"].as_array().unwrap();
     assert_eq!(list.len(), 4, "{v}");
-    let v = json(&["ucs", "assets/models/jeffcott.toml", "--stiffness", "1e5:1e7:3", "--modes", "2", "--json"]);
+    let v = json(&[
+        "ucs",
+        "assets/models/jeffcott.toml",
+        "--stiffness",
+        "1e5:1e7:3",
+        "--modes",
+        "2",
+        "--json",
+    ]);
     let cs = v["critical_speeds_rad_s"].as_array().unwrap();
     assert!((cs[1][0].as_f64().unwrap() - (1e6f64 / 10.0).sqrt()).abs() < 1e-6);
 }

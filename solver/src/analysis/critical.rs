@@ -202,7 +202,11 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
         }
         let system = System::assemble(&m);
         let cs = critical_speeds(&m, &system, &[1.0], f64::INFINITY)?;
-        let mut v: Vec<f64> = cs.iter().filter(|c| c.whirl.is_lateral()).map(|c| c.speed).collect();
+        let mut v: Vec<f64> = cs
+            .iter()
+            .filter(|c| c.whirl.is_lateral())
+            .map(|c| c.speed)
+            .collect();
         v.sort_by(f64::total_cmp);
         v.truncate(count);
         critical.push(v);
@@ -216,7 +220,10 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
             let speeds: Vec<f64> = if b.speeds.is_empty() {
                 vec![0.0]
             } else if r.speed_ratio != 0.0 {
-                b.speeds.iter().map(|s| (s - r.speed_offset) / r.speed_ratio).collect()
+                b.speeds
+                    .iter()
+                    .map(|s| (s - r.speed_offset) / r.speed_ratio)
+                    .collect()
             } else {
                 b.speeds.clone()
             };
