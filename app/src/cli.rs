@@ -633,7 +633,7 @@ fn parse_log_range(s: &str) -> Result<Vec<f64>, Failure> {
         parts[1].trim().parse::<f64>().map_err(|_| bad())?,
     );
     let n: usize = parts[2].trim().parse().map_err(|_| bad())?;
-    if !(a > 0.0 && b > a && b.is_finite()) || !(2..=10_000).contains(&n) {
+    if !(a > 0.0 && b > a && b.is_finite() && (2..=10_000).contains(&n)) {
         return Err(bad());
     }
     Ok((0..n)
