@@ -496,3 +496,38 @@ slaves = ["slave"]
         modes.modes[0].wd
     );
 }
+
+/// Cross-coupled bearing stiffness (kxy = q, kyx = −q) on a Jeffcott rotor: in z = x + iy the
+/// equation is m z̈ = (−k + iq) z, so λ² = (−k + iq)/m. The forward mode has σ = +Re√(…)
+/// (destabilised for q > 0), the backward σ = −Re√(…), both at ω = Im√(…).
+#[test]
+fn cross_coupled_stiffness_destabilises_forward_whirl() {
+    use whirl_solver::c64;
+    use whirl_solver::model::document::Coef;
+    let (mut doc, _, _) = load("jeffcott");
+    let (k, q, m) = (1e6, 2e5, 10.0);
+    doc.bearings[0].kxy = Coef::Constant(q);
+    doc.bearings[0].kyx = Coef::Constant(-q);
+    let (model, system) = from_doc(&doc);
+    let root = (c64::new(-k, q) / m).sqrt();
+    let modes = modes_at(&model, &system, 100.0);
+    let fw = modes
+        .modes
+        .iter()
+        .find(|md| md.whirl == Whirl::Fw)
+        .expect("forward");
+    let bw = modes
+        .modes
+        .iter()
+        .find(|md| md.whirl == Whirl::Bw)
+        .expect("backward");
+    assert!(rel(fw.wd, root.im) < 1e-10 && rel(bw.wd, root.im) < 1e-10);
+    assert!(
+        rel(fw.lambda.re, root.re) < 1e-8,
+        "{} vs {}",
+        fw.lambda.re,
+        root.re
+    );
+    assert!(rel(bw.lambda.re, -root.re) < 1e-8);
+    assert!(fw.lambda.re > 0.0);
+}
