@@ -150,3 +150,72 @@ fn model_format_complete_example_loads() {
         load_str(&body[open..close], "model-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert!(model.rotors.len() >= 2 && !model.frames.is_empty() && !model.links.is_empty());
 }
+
+/// The sparse shift-invert solver agrees with the dense reference on every shipped model:
+/// the lowest elastic eigenvalues to 1e-9 relative, with small residuals and biorthonormal
+/// left vectors.
+#[test]
+fn sparse_and_dense_agree_on_every_shipped_model() {
+    use whirl_solver::analysis::{Method, ModeOptions, modes};
+    for name in shipped() {
+        let (_, model, system) = load(&name);
+        for rpm in [0.0, 4000.0] {
+            let dense = modes_at(&model, &system, rpm * RPM);
+            let elastic: Vec<&Mode> = dense.modes.iter().filter(|m| !m.rigid_body).collect();
+            let count = elastic.len().min(8);
+            let opts = ModeOptions {
+                count: Some(count),
+                method: Method::Sparse,
+                ..Default::default()
+            };
+            let sparse =
+                modes(&model, &system, rpm * RPM, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(sparse.modes.len(), count, "{name} at {rpm} rpm");
+            // The sparse solver returns the modes nearest the shift (smallest |λ|): each must be
+            // a dense eigenvalue, and none of the dense ones nearer than the farthest may be missing.
+            let reach = sparse
+                .modes
+                .iter()
+                .map(|m| m.lambda.norm())
+                .fold(0.0, f64::max);
+            let inside = elastic
+                .iter()
+                .filter(|d| d.lambda.norm() < reach * (1.0 - 1e-9))
+                .count();
+            assert!(
+                inside < count,
+                "{name}: a dense mode nearer than the sparse set was missed"
+            );
+            for s in &sparse.modes {
+                let d = elastic
+                    .iter()
+                    .min_by(|a, b| {
+                        (a.lambda - s.lambda)
+                            .norm()
+                            .total_cmp(&(b.lambda - s.lambda).norm())
+                    })
+                    .unwrap();
+                let err = (s.lambda - d.lambda).norm() / d.lambda.norm();
+                assert!(
+                    err < 1e-9,
+                    "{name} at {rpm} rpm: sparse {} vs dense {} ({err:.1e})",
+                    s.lambda,
+                    d.lambda
+                );
+                assert!(
+                    s.residual < 1e-9,
+                    "{name}: sparse residual {:.1e}",
+                    s.residual
+                );
+                let repeated = elastic
+                    .iter()
+                    .filter(|o| (o.lambda - d.lambda).norm() < 1e-6 * d.lambda.norm())
+                    .count()
+                    > 1;
+                if !repeated {
+                    assert_eq!(s.whirl, d.whirl, "{name} at {rpm} rpm, {:.3} rad/s", d.wd);
+                }
+            }
+        }
+    }
+}

@@ -145,6 +145,19 @@ pub struct ModeOptions {
     /// Frequency scale of the state pencil (rad/s); by default √(‖K‖/‖M‖) at this speed.
     /// A sweep fixes it so that state vectors of different speeds compare (NC2O).
     pub scale: Option<f64>,
+    /// Which eigensolver to use.
+    pub method: Method,
+}
+
+/// Eigensolver choice.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Method {
+    /// Dense QZ on the full state pencil: every mode, rigid-body modes included (the reference).
+    #[default]
+    Dense,
+    /// Sparse shift-invert Arnoldi: the `count` lowest elastic modes only (rigid-body modes,
+    /// λ = 0, are skipped). Needs `count`.
+    Sparse,
 }
 
 impl Default for ModeOptions {
@@ -154,6 +167,7 @@ impl Default for ModeOptions {
             orbit_fraction: 1e-6,
             residual_warning: 1e-8,
             scale: None,
+            method: Method::Dense,
         }
     }
 }
@@ -209,31 +223,49 @@ pub fn modes(
     if n == 0 {
         return Err(SolveError::NoDofs);
     }
-    if n > eigen::MAX_DENSE_DOFS {
-        return Err(EigenError::TooLarge(n).into());
-    }
     let sm = system.at_speed(omega_ref);
-    let (m, c, k) = (dense(&sm.m), dense(&sm.c), dense(&sm.k));
-    let scale = opts.scale.unwrap_or_else(|| eigen::frequency_scale(&m, &k));
-    let pencil = Pencil::new(&m, &c, &k, scale);
-    let pairs = eigen::dense_eigenpairs(&pencil)?;
-
-    let k_norm = k.norm_l2().max(f64::MIN_POSITIVE);
-    let rigid_tol = 1e-6 * scale;
     let mut out: Vec<Mode> = Vec::new();
-    for p in pairs.into_iter().filter(|p| p.lambda.norm() > rigid_tol) {
-        let q: Vec<c64> = p.right[..n].to_vec();
-        out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
-    }
-    for (q, right, left) in rigid_body_modes(&m, &k) {
-        let p = StatePair {
-            lambda: c64::new(0.0, 0.0),
-            right,
-            left,
+    let k_norm = sparse_norm(&sm.k).max(f64::MIN_POSITIVE);
+    let scale = opts.scale.unwrap_or_else(|| {
+        let mn = sparse_norm(&sm.m);
+        if mn > 0.0 && k_norm > f64::MIN_POSITIVE {
+            (k_norm / mn).sqrt()
+        } else {
+            1.0
+        }
+    });
+    if opts.method == Method::Sparse {
+        let sopts = eigen::SparseOptions {
+            nev: opts.count.unwrap_or(12).min(n),
+            ..Default::default()
         };
-        let mut mode = make_mode(model, system, &sm, p, q, k_norm, opts);
-        mode.rigid_body = true;
-        out.push(mode);
+        let pairs = eigen::sparse_eigenpairs(&sm.m, &sm.c, &sm.k, scale, &sopts, None)?;
+        for p in pairs {
+            let q: Vec<c64> = p.right[..n].to_vec();
+            out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
+        }
+    } else {
+        if n > eigen::MAX_DENSE_DOFS {
+            return Err(EigenError::TooLarge(n).into());
+        }
+        let (m, c, k) = (dense(&sm.m), dense(&sm.c), dense(&sm.k));
+        let pencil = Pencil::new(&m, &c, &k, scale);
+        let pairs = eigen::dense_eigenpairs(&pencil)?;
+        let rigid_tol = 1e-6 * scale;
+        for p in pairs.into_iter().filter(|p| p.lambda.norm() > rigid_tol) {
+            let q: Vec<c64> = p.right[..n].to_vec();
+            out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
+        }
+        for (q, right, left) in rigid_body_modes(&m, &k) {
+            let p = StatePair {
+                lambda: c64::new(0.0, 0.0),
+                right,
+                left,
+            };
+            let mut mode = make_mode(model, system, &sm, p, q, k_norm, opts);
+            mode.rigid_body = true;
+            out.push(mode);
+        }
     }
     out.sort_by(|a, b| a.wd.total_cmp(&b.wd).then(a.wn.total_cmp(&b.wn)));
     if let Some(cn) = opts.count {
@@ -363,6 +395,11 @@ pub fn classify(
     let energy = energy_shares(model, system, full);
     let orbits = orbits(model, full);
     (label(&orbits, &energy, orbit_fraction), energy, orbits)
+}
+
+/// Frobenius norm of a sparse matrix.
+fn sparse_norm(a: &crate::assembly::Sparse) -> f64 {
+    a.val().iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
 /// ‖(λ²M + λC̃ + K̃)q‖ / (‖K̃‖_F·‖q‖).

@@ -5,6 +5,10 @@
 //! blocks (s² ≈ ‖K‖/‖M‖); M is never inverted, so a singular M only adds infinite
 //! eigenvalues, which are dropped.
 
+mod sparse;
+
+pub use sparse::{SparseOptions, sparse_eigenpairs};
+
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::gevd;
 use faer::linalg::solvers::DenseSolveCore;
@@ -16,6 +20,9 @@ pub enum EigenError {
     /// The QZ iteration did not converge.
     #[error("the eigenvalue iteration did not converge")]
     NoConvergence,
+    /// The shifted matrix could not be factorised (the shift is an eigenvalue).
+    #[error("the shifted system matrix is singular; try another shift")]
+    Singular,
     /// The problem is larger than the dense path accepts.
     #[error("{0} DOFs is too many for the dense eigensolver (at most {MAX_DENSE_DOFS})")]
     TooLarge(usize),
@@ -219,10 +226,14 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
 
 /// P = Yᴴ B X for one cluster; Y ← Y P⁻ᴴ gives Yᴴ B X = I. Returns false (and leaves the
 /// vectors alone) when P is numerically singular.
-fn biorthonormalise_cluster(p: &Pencil, pairs: &mut [StatePair], idx: &[usize]) -> bool {
+fn biorthonormalise_cluster(
+    bprod: &dyn Fn(&[c64], &[c64]) -> c64,
+    pairs: &mut [StatePair],
+    idx: &[usize],
+) -> bool {
     let k = idx.len();
     let pm = Mat::<c64>::from_fn(k, k, |i, j| {
-        p.b_product(&pairs[idx[i]].left, &pairs[idx[j]].right)
+        bprod(&pairs[idx[i]].left, &pairs[idx[j]].right)
     });
     let Ok(sv) = pm.singular_values() else {
         return false;
@@ -275,6 +286,22 @@ fn left_by_inverse_iteration(p: &Pencil, pairs: &mut [StatePair], idx: &[usize])
 /// Makes ψᵢᴴBφⱼ = δᵢⱼ within each cluster of (numerically) equal eigenvalues, where QZ
 /// returns an arbitrary basis of the left and right eigenspaces.
 fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
+    let bprod = |psi: &[c64], phi: &[c64]| p.b_product(psi, phi);
+    for idx in biorthonormalise_with(p.scale, &bprod, pairs) {
+        // QZ can return a degenerate left basis for a repeated eigenvalue (the same vector
+        // twice); rebuild it by one step of inverse iteration on the adjoint pencil.
+        left_by_inverse_iteration(p, pairs, &idx);
+        biorthonormalise_cluster(&bprod, pairs, &idx);
+    }
+}
+
+/// Biorthonormalises every cluster of (numerically) equal eigenvalues with the B-product
+/// `bprod`; returns the clusters whose left basis was degenerate and left unchanged.
+pub(crate) fn biorthonormalise_with(
+    scale: f64,
+    bprod: &dyn Fn(&[c64], &[c64]) -> c64,
+    pairs: &mut [StatePair],
+) -> Vec<Vec<usize>> {
     let tol = 1e-8;
     let mut order: Vec<usize> = (0..pairs.len()).collect();
     order.sort_by(|&x, &y| {
@@ -284,21 +311,20 @@ fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
             .total_cmp(&pairs[y].lambda.im)
             .then(pairs[x].lambda.re.total_cmp(&pairs[y].lambda.re))
     });
+    let mut failed = Vec::new();
     let mut start = 0;
     while start < order.len() {
         let mut end = start + 1;
         let l0 = pairs[order[start]].lambda;
-        let size = p.scale.max(l0.norm());
+        let size = scale.max(l0.norm());
         while end < order.len() && (pairs[order[end]].lambda - l0).norm() <= tol * size {
             end += 1;
         }
         let idx: Vec<usize> = order[start..end].to_vec();
-        if !biorthonormalise_cluster(p, pairs, &idx) {
-            // QZ can return a degenerate left basis for a repeated eigenvalue (the same vector
-            // twice); rebuild it by one step of inverse iteration on the adjoint pencil.
-            left_by_inverse_iteration(p, pairs, &idx);
-            biorthonormalise_cluster(p, pairs, &idx);
+        if !biorthonormalise_cluster(bprod, pairs, &idx) {
+            failed.push(idx);
         }
         start = end;
     }
+    failed
 }
