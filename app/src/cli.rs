@@ -97,6 +97,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Benchmarks: median times of the standard cases against their targets.
+    Bench {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Repetitions per case (the median is reported).
+        #[arg(long, default_value = "5")]
+        runs: String,
+    },
     /// Static deflection under gravity and the bearing reactions.
     Static {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -159,6 +168,7 @@ pub fn run() -> ExitCode {
             modes,
             json,
         } => ucs(model.as_deref(), &stiffness, &modes, json),
+        Command::Bench { json, runs } => bench(json, &runs),
         Command::Critical {
             model,
             orders,
@@ -670,6 +680,109 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
             .map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w)))
             .collect();
         out += &format!("{k:<14.4e} {}\n", list.join("  "));
+    }
+    Ok(out.trim_end().to_owned())
+}
+
+fn bench(json: bool, runs: &str) -> Result<String, Failure> {
+    use std::time::Instant;
+    use whirl_solver::bench;
+    let runs = match runs.parse::<usize>() {
+        Ok(n) if n > 0 => n,
+        _ => {
+            return Err(user(format!(
+                "error: --runs '{runs}' must be a positive whole number"
+            )));
+        }
+    };
+    let build = |doc: &whirl_solver::model::Document| -> Result<(FeModel, System), Failure> {
+        let model = FeModel::from_document(doc).map_err(|e| solver(e.to_string()))?;
+        let system = System::assemble(&model);
+        Ok((model, system))
+    };
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let rpm = std::f64::consts::PI / 30.0;
+    let sweep = |n: usize, top: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| top * rpm * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let mut cases: Vec<(String, f64, f64, String)> = Vec::new();
+
+    let (model, system) = build(&bench::compressor())?;
+    let opts = analysis::CampbellOptions {
+        modes: 12,
+        method: analysis::Method::Sparse,
+        ..Default::default()
+    };
+    let speeds = sweep(101, 20000.0);
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let t = Instant::now();
+        let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
+        times.push(t.elapsed().as_secs_f64());
+        std::hint::black_box(c);
+    }
+    cases.push((
+        "campbell_340dof_101x12".into(),
+        median(times),
+        0.05,
+        format!("{} DOF, sparse", system.dofs.n()),
+    ));
+
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let t = Instant::now();
+        let c =
+            analysis::critical_speeds(&model, &system, &[1.0], 20000.0 * rpm).map_err(solver)?;
+        times.push(t.elapsed().as_secs_f64());
+        std::hint::black_box(c);
+    }
+    cases.push((
+        "critical_340dof_1x".into(),
+        median(times),
+        0.02,
+        "dense synchronous QZ".into(),
+    ));
+
+    let (model, system) = build(&bench::rotor_in_casing(2000))?;
+    let opts = analysis::CampbellOptions {
+        modes: 20,
+        method: analysis::Method::Sparse,
+        ..Default::default()
+    };
+    let speeds = sweep(51, 10000.0);
+    let mut times = Vec::new();
+    for _ in 0..runs.min(3) {
+        let t = Instant::now();
+        let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
+        times.push(t.elapsed().as_secs_f64());
+        std::hint::black_box(c);
+    }
+    cases.push((
+        "campbell_2000node_51x20".into(),
+        median(times),
+        5.0,
+        format!("{} DOF, sparse", system.dofs.n()),
+    ));
+
+    if json {
+        let list: Vec<Value> = cases
+            .iter()
+            .map(|(n, m, t, _)| json!({"name": n, "median_s": m, "target_s": t}))
+            .collect();
+        return Ok(json!({"cases": list}).to_string());
+    }
+    let mut out = format!(
+        "{:<26} {:>12} {:>10}  {}\n",
+        "case", "median [s]", "target", "notes"
+    );
+    for (n, m, t, note) in &cases {
+        let flag = if m <= t { "" } else { "  (over target)" };
+        out += &format!("{n:<26} {m:>12.4} {t:>10.3}  {note}{flag}\n");
     }
     Ok(out.trim_end().to_owned())
 }

@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod assembly;
+pub mod bench;
 pub mod eigen;
 pub mod elements;
 pub mod geom;

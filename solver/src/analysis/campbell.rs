@@ -10,7 +10,7 @@
 
 use faer::c64;
 
-use super::modes::{Mode, ModeOptions, SolveError, Whirl, classify, modes};
+use super::modes::{Method, Mode, ModeOptions, SolveError, Whirl, classify, modes};
 use crate::assembly::{Sparse, System, dense};
 use crate::eigen;
 use crate::model::FeModel;
@@ -26,6 +26,10 @@ pub struct CampbellOptions {
     pub max_depth: usize,
     /// Extra modes solved above the tracked ones, so that curves entering from above are seen.
     pub margin: usize,
+    /// Eigensolver: dense QZ (every mode) or sparse shift-invert (the lowest modes + margin).
+    pub method: Method,
+    /// Worker threads for the speeds of the list (0: all cores).
+    pub threads: usize,
 }
 
 impl Default for CampbellOptions {
@@ -35,6 +39,8 @@ impl Default for CampbellOptions {
             threshold: 0.7,
             max_depth: 4,
             margin: 4,
+            method: Method::Dense,
+            threads: 0,
         }
     }
 }
@@ -241,25 +247,41 @@ struct Sweep<'a> {
     events: Vec<Event>,
     nc2o: Vec<Nc2oStep>,
     next_curve: usize,
+    /// Steps of the speed list solved ahead, in parallel, by speed (bit pattern).
+    solved: std::collections::HashMap<u64, Step>,
+}
+
+/// Solves one speed of a sweep: the lowest `window` elastic modes.
+fn solve_step(
+    model: &FeModel,
+    system: &System,
+    mode_opts: &ModeOptions,
+    window: usize,
+    speed: f64,
+) -> Result<Step, SolveError> {
+    let r = modes(model, system, speed, mode_opts)?;
+    let modes: Vec<Mode> = r
+        .modes
+        .into_iter()
+        .filter(|m| !m.rigid_body)
+        .take(window)
+        .collect();
+    let curve = vec![None; modes.len()];
+    Ok(Step {
+        speed,
+        m: system.at_speed(speed).m,
+        modes,
+        curve,
+    })
 }
 
 impl Sweep<'_> {
-    fn solve(&self, speed: f64) -> Result<Step, SolveError> {
-        let r = modes(self.model, self.system, speed, &self.mode_opts)?;
+    fn solve(&mut self, speed: f64) -> Result<Step, SolveError> {
+        if let Some(s) = self.solved.remove(&speed.to_bits()) {
+            return Ok(s);
+        }
         let window = self.opts.modes + self.opts.margin;
-        let modes: Vec<Mode> = r
-            .modes
-            .into_iter()
-            .filter(|m| !m.rigid_body)
-            .take(window)
-            .collect();
-        let curve = vec![None; modes.len()];
-        Ok(Step {
-            speed,
-            m: self.system.at_speed(speed).m,
-            modes,
-            curve,
-        })
+        solve_step(self.model, self.system, &self.mode_opts, window, speed)
     }
 
     /// Rotates each cluster of repeated eigenvalues of `a` onto the vectors of `b` that its
@@ -533,13 +555,51 @@ pub fn campbell(
         opts,
         mode_opts: ModeOptions {
             scale: Some(scale),
+            method: opts.method,
+            count: (opts.method == Method::Sparse).then_some(opts.modes + opts.margin),
             ..ModeOptions::default()
         },
         steps: Vec::new(),
         events: Vec::new(),
         nc2o: Vec::new(),
         next_curve: 0,
+        solved: Default::default(),
     };
+    // The speeds of the list are independent: solve them on all cores first; tracking (and the
+    // few speeds that subdivision adds) then runs in order.
+    let threads = if opts.threads > 0 {
+        opts.threads
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    };
+    let window = opts.modes + opts.margin;
+    let chunk = speeds.len().div_ceil(threads.max(1));
+    let results: Vec<Result<Vec<Step>, SolveError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = speeds
+            .chunks(chunk)
+            .map(|part| {
+                let mo = &sw.mode_opts;
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|&s| solve_step(model, system, mo, window, s))
+                        .collect::<Result<Vec<_>, _>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SolveError::Unsupported("a solver thread panicked".into()))
+                })
+            })
+            .collect()
+    });
+    for part in results {
+        for st in part? {
+            sw.solved.insert(st.speed.to_bits(), st);
+        }
+    }
     let mut first = sw.solve(speeds[0])?;
     for (i, c) in first.curve.iter_mut().enumerate() {
         *c = Some(i);

@@ -108,10 +108,6 @@ fn dot(a: &[c64], b: &[c64]) -> c64 {
         .fold(c64::new(0.0, 0.0), |s, (x, y)| s + x.conj() * y)
 }
 
-fn norm(a: &[c64]) -> f64 {
-    a.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt()
-}
-
 /// Ritz pairs (θ, vector, residual ‖Tx − θx‖) of T on a block Krylov space of dimension up to
 /// `m` grown from `starts`. A block (rather than a single vector) is needed because an isotropic
 /// rotor has every eigenvalue twice, and a single-vector Krylov space holds only one vector of
@@ -121,66 +117,74 @@ fn block_krylov(
     starts: &[Vec<c64>],
     m: usize,
     adjoint: bool,
+    keep: usize,
 ) -> Vec<(c64, Vec<c64>, f64)> {
     let len = starts[0].len();
-    let mut v: Vec<Vec<c64>> = Vec::with_capacity(m + starts.len());
-    let mut w: Vec<Vec<c64>> = Vec::with_capacity(m);
-    let orth = |v: &Vec<Vec<c64>>, mut x: Vec<c64>| -> Option<Vec<c64>> {
-        let before = norm(&x);
+    let cap = m + starts.len();
+    // Basis V and images W = T·V as matrix columns, so projections run as matrix products.
+    let mut v = Mat::<c64>::zeros(len, cap);
+    let mut w = Mat::<c64>::zeros(len, m);
+    let mut nv = 0;
+    let orth = |v: &Mat<c64>, nv: usize, x: &mut Mat<c64>| -> f64 {
+        let before = x.norm_l2();
         for _ in 0..2 {
-            for vi in v.iter() {
-                let h = dot(vi, &x);
-                for t in 0..len {
-                    x[t] -= vi[t] * h;
-                }
-            }
+            let basis = v.subcols(0, nv);
+            let h = basis.adjoint() * &*x;
+            *x -= basis * h;
         }
-        let after = norm(&x);
-        (after > 1e-10 * before.max(1e-300)).then(|| x.iter().map(|z| *z / after).collect())
+        let after = x.norm_l2();
+        if after > 1e-10 * before.max(1e-300) {
+            after
+        } else {
+            0.0
+        }
     };
     for st in starts {
-        if let Some(x) = orth(&v, st.clone()) {
-            v.push(x);
+        let mut x = Mat::<c64>::from_fn(len, 1, |i, _| st[i]);
+        let nx = orth(&v, nv, &mut x);
+        if nx > 0.0 {
+            v.col_mut(nv)
+                .copy_from(x.col(0) * faer::Scale(c64::new(1.0 / nx, 0.0)));
+            nv += 1;
         }
     }
-    let mut j = 0;
-    while j < v.len() && w.len() < m {
-        let tv = op.apply(&v[j], adjoint);
-        w.push(tv.clone());
-        if v.len() < m {
-            if let Some(x) = orth(&v, tv) {
-                v.push(x);
+    let mut p = 0;
+    while p < nv && p < m {
+        let col: Vec<c64> = v.col(p).iter().copied().collect();
+        let tv = op.apply(&col, adjoint);
+        let mut x = Mat::<c64>::from_fn(len, 1, |i, _| tv[i]);
+        w.col_mut(p).copy_from(x.col(0));
+        if nv < cap {
+            let nx = orth(&v, nv, &mut x);
+            if nx > 0.0 {
+                v.col_mut(nv)
+                    .copy_from(x.col(0) * faer::Scale(c64::new(1.0 / nx, 0.0)));
+                nv += 1;
             }
         }
-        j += 1;
+        p += 1;
     }
-    let p = w.len();
-    let h = Mat::<c64>::from_fn(p, p, |r, c| dot(&v[r], &w[c]));
+    let (vp, wp) = (v.subcols(0, p), w.subcols(0, p));
+    let h = vp.adjoint() * wp;
     let Ok(eig) = h.eigen() else {
         return Vec::new();
     };
     let (s, u) = (eig.S(), eig.U());
-    (0..p)
-        .map(|k| {
+    // Only the Ritz pairs nearest the shift (largest |θ|) are assembled.
+    let mut order: Vec<usize> = (0..p).collect();
+    order.sort_by(|&a, &b| s[b].norm().total_cmp(&s[a].norm()));
+    order.truncate(keep.min(p));
+    let uk = Mat::<c64>::from_fn(p, order.len(), |r, c| u[(r, order[c])]);
+    let x = vp * &uk;
+    let tx = wp * &uk;
+    order
+        .iter()
+        .enumerate()
+        .map(|(c, &k)| {
             let theta = s[k];
-            let mut x = vec![c64::new(0.0, 0.0); len];
-            let mut tx = vec![c64::new(0.0, 0.0); len];
-            for i in 0..p {
-                let c = u[(i, k)];
-                for t in 0..len {
-                    x[t] += v[i][t] * c;
-                    tx[t] += w[i][t] * c;
-                }
-            }
-            let xn = norm(&x);
-            let r: f64 = tx
-                .iter()
-                .zip(&x)
-                .map(|(a, b)| (*a - *b * theta).norm_sqr())
-                .sum::<f64>()
-                .sqrt()
-                / xn.max(1e-300);
-            (theta, x.iter().map(|z| *z / xn).collect(), r)
+            let xn = x.col(c).norm_l2();
+            let r = (tx.col(c) - x.col(c) * faer::Scale(theta)).norm_l2() / xn.max(1e-300);
+            (theta, x.col(c).iter().map(|z| *z / xn).collect(), r)
         })
         .collect()
 }
@@ -235,7 +239,7 @@ pub fn sparse_eigenpairs(
         block
     };
     loop {
-        let ritz = block_krylov(&op, &seed(false), dim, false);
+        let ritz = block_krylov(&op, &seed(false), dim, false, 2 * opts.nev + 16);
         // Candidates: finite λ̂ = σ + 1/θ in the upper half plane, not rigid-body.
         let mut cands: Vec<(c64, Vec<c64>, f64, f64)> = ritz
             .into_iter()
@@ -256,7 +260,7 @@ pub fn sparse_eigenpairs(
                 return Err(EigenError::NoConvergence);
             }
             // Left vectors from the adjoint operator, matched by eigenvalue.
-            let adj = block_krylov(&op, &seed(true), dim, true);
+            let adj = block_krylov(&op, &seed(true), dim, true, 2 * opts.nev + 16);
             let adj: Vec<(c64, Vec<c64>)> = adj
                 .into_iter()
                 .filter(|(t, _, _)| t.norm() > 0.0)
