@@ -349,3 +349,60 @@ fn undamped_critical_speed_map() {
     assert_eq!(map.bearings.len(), 2);
     assert_eq!(map.bearings[0].kxx, vec![1e6]);
 }
+
+/// The rotor–stator scale case at reduced size: sparse and dense agree on a 40-node rotor in a
+/// casing, and a sparse Campbell of a 200-node one tracks every curve through the sweep.
+#[test]
+fn rotor_in_casing_at_reduced_size() {
+    use whirl_solver::analysis::{Method, ModeOptions, modes};
+    let (model, system) = from_doc(&whirl_solver::bench::rotor_in_casing(40));
+    let dense = modes_at(&model, &system, 300.0);
+    let opts = ModeOptions {
+        count: Some(8),
+        method: Method::Sparse,
+        ..Default::default()
+    };
+    let sparse = modes(&model, &system, 300.0, &opts).unwrap();
+    for s in &sparse.modes {
+        let d = dense
+            .modes
+            .iter()
+            .min_by(|a, b| {
+                (a.lambda - s.lambda)
+                    .norm()
+                    .total_cmp(&(b.lambda - s.lambda).norm())
+            })
+            .unwrap();
+        assert!(
+            (s.lambda - d.lambda).norm() < 1e-9 * d.lambda.norm(),
+            "{} vs {}",
+            s.lambda,
+            d.lambda
+        );
+    }
+    let (model, system) = from_doc(&whirl_solver::bench::rotor_in_casing(200));
+    assert_eq!(model.nodes.len(), 200);
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(6000.0, 11),
+        &CampbellOptions {
+            modes: 8,
+            method: Method::Sparse,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        c.events.iter().all(|e| e.kind != EventKind::Failed),
+        "{:?}",
+        c.events
+    );
+    assert!(
+        c.curves
+            .iter()
+            .filter(|cu| cu.points.len() == c.speeds.len())
+            .count()
+            >= 8
+    );
+}

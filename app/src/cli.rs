@@ -756,7 +756,8 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
     };
     let speeds = sweep(51, 10000.0);
     let mut times = Vec::new();
-    for _ in 0..runs.min(3) {
+    // One run: the case takes long enough to time on its own.
+    for _ in 0..1 {
         let t = Instant::now();
         let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
         times.push(t.elapsed().as_secs_f64());

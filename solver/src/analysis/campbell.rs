@@ -215,6 +215,79 @@ pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<
         .collect()
 }
 
+/// Groups of nearly equal eigenvalues (within 1 % of each other): pairs whose eigenvectors may
+/// rotate freely into each other from one speed to the next.
+fn near_clusters(modes: &[Mode]) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    let mut seen = vec![false; modes.len()];
+    for i in 0..modes.len() {
+        if seen[i] {
+            continue;
+        }
+        let g: Vec<usize> = (i..modes.len())
+            .filter(|&j| {
+                !seen[j]
+                    && (modes[j].lambda - modes[i].lambda).norm() <= 1e-2 * modes[i].lambda.norm()
+            })
+            .collect();
+        for &j in &g {
+            seen[j] = true;
+        }
+        out.push(g);
+    }
+    out
+}
+
+/// [`assign`], then clusters matched as subspaces: a group of near-equal modes at the step's
+/// start whose members failed, and a group of the same size at its end whose total NC2O
+/// overlap (per mode) passes the threshold, are matched one-to-one inside the pair of groups.
+fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> Vec<Option<usize>> {
+    let mut m = assign(n, threshold);
+    let ca = near_clusters(&a.modes);
+    let cb = near_clusters(&b.modes);
+    let todo: Vec<&Vec<usize>> = ca
+        .iter()
+        .filter(|g| g.len() > 1 && g.iter().any(|&i| m[i].is_none()))
+        .collect();
+    for ga in todo {
+        let taken: Vec<usize> = m.iter().flatten().copied().collect();
+        let cur = m.clone();
+        let best = cb
+            .iter()
+            .filter(|gb| {
+                gb.len() == ga.len()
+                    && gb
+                        .iter()
+                        .all(|j| !taken.contains(j) || ga.iter().any(|&i| cur[i] == Some(*j)))
+            })
+            .map(|gb| {
+                (
+                    ga.iter()
+                        .map(|&i| gb.iter().map(|&j| n[i][j]).sum::<f64>())
+                        .sum::<f64>()
+                        / ga.len() as f64,
+                    gb,
+                )
+            })
+            .max_by(|x, y| x.0.total_cmp(&y.0));
+        if let Some((overlap, gb)) = best {
+            if overlap >= threshold {
+                for &i in ga {
+                    m[i] = None;
+                }
+                let sub: Vec<Vec<f64>> = ga
+                    .iter()
+                    .map(|&i| gb.iter().map(|&j| n[i][j]).collect())
+                    .collect();
+                for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
+                    m[ga[k]] = j.map(|j| gb[j]);
+                }
+            }
+        }
+    }
+    m
+}
+
 /// One-to-one matching, largest N first, above the threshold.
 fn assign(n: &[Vec<f64>], threshold: f64) -> Vec<Option<usize>> {
     let mut cand: Vec<(f64, usize, usize)> = Vec::new();
@@ -387,7 +460,7 @@ impl Sweep<'_> {
         let mut a = self.steps.pop().expect("a first step");
         self.align_clusters(&mut a, &b);
         let n = nc2o(&a, &b);
-        let m = assign(&n, self.opts.threshold);
+        let m = assign_with_clusters(&a, &b, &n, self.opts.threshold);
         let tracked = self.opts.modes;
         let failed: Vec<usize> = (0..a.modes.len())
             .filter(|&i| i < tracked && m[i].is_none())
