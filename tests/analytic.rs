@@ -531,3 +531,45 @@ fn cross_coupled_stiffness_destabilises_forward_whirl() {
     assert!(rel(bw.lambda.re, -root.re) < 1e-8);
     assert!(fw.lambda.re > 0.0);
 }
+
+/// Regressions from review: a finely meshed rotor keeps its lever-rule reactions (the static
+/// equilibrium check is relative to ‖K‖‖q‖), and a very soft support's bounce mode is not
+/// mistaken for a rigid-body mode.
+#[test]
+fn fine_mesh_statics_and_soft_support_modes() {
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    for st in doc.rotors[0].stations.iter_mut() {
+        if st.od.is_some() {
+            st.n = Some(20);
+        }
+    }
+    let (model, system) = from_doc(&doc);
+    let r = analysis::static_gravity(&model, &system).unwrap();
+    let rho = 7810.0;
+    let disk = |od: f64| rho * PI / 4.0 * (od * od - 0.05 * 0.05) * 0.07;
+    let (ms, m1, m2) = (rho * PI / 4.0 * 0.05 * 0.05 * 1.5, disk(0.28), disk(0.35));
+    let right = 9.81 * (ms * 0.75 + m1 * 0.5 + m2 * 1.0) / 1.5;
+    assert!(
+        rel(r.reactions[1].force[1], right) < 1e-6,
+        "{} vs {right}",
+        r.reactions[1].force[1]
+    );
+
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    use whirl_solver::model::document::Coef;
+    for b in &mut doc.bearings {
+        b.kxx = Coef::Constant(1e2);
+        b.kyy = Coef::Constant(1e2);
+    }
+    let (model, system) = from_doc(&doc);
+    let modes = modes_at(&model, &system, 0.0);
+    assert_eq!(
+        modes.modes.iter().filter(|m| m.rigid_body).count(),
+        2,
+        "only the axial and torsional rigid modes"
+    );
+    // The bounce pair on 2×100 N/m: ω ≈ √(2k/m_total) to first order.
+    let bounce = modes.modes.iter().find(|m| !m.rigid_body).unwrap();
+    let approx = (2.0 * 1e2 / (ms + m1 + m2)).sqrt();
+    assert!(rel(bounce.wd, approx) < 0.01, "{} vs {approx}", bounce.wd);
+}

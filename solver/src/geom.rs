@@ -29,9 +29,11 @@ pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
-/// a/|a|.
+/// a/|a| (scaled by its largest component first, so huge or tiny vectors do not overflow).
 pub fn normalize(a: [f64; 3]) -> [f64; 3] {
-    scale(a, 1.0 / norm(a))
+    let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let b = scale(a, 1.0 / big);
+    scale(b, 1.0 / norm(b))
 }
 
 /// Distance between two points.

@@ -3,16 +3,15 @@
 //!
 //! Between consecutive speeds k and k+1, with right φ and left ψ eigenvectors,
 //! N_ij = |ψᵢᴴBφ′ⱼ|·|ψ′ⱼᴴB′φᵢ| / (|ψᵢᴴBφᵢ|·|ψ′ⱼᴴB′φ′ⱼ|). Pairs above a threshold are matched
-//! one-to-one (largest first). A step whose tracked modes fail to match, or whose shapes mix
-//! between two close curves, is bisected (up to `max_depth` times). Repeated eigenvalues (an
+//! one-to-one (largest first). A step whose tracked modes fail to match is bisected (up to
+//! `max_depth` times); shapes mixing between two close curves are reported as veering. Repeated eigenvalues (an
 //! isotropic rotor at rest) have no unique eigenvectors: such a cluster is matched as a
 //! subspace, its basis rotated onto the next speed's vectors before N is formed.
 
 use faer::c64;
 
 use super::modes::{Method, Mode, ModeOptions, SolveError, Whirl, classify, modes};
-use crate::assembly::{Sparse, System, dense};
-use crate::eigen;
+use crate::assembly::{Sparse, System};
 use crate::model::FeModel;
 
 /// Options of a Campbell sweep.
@@ -22,7 +21,7 @@ pub struct CampbellOptions {
     pub modes: usize,
     /// NC2O value above which two modes may be matched, in (0, 1].
     pub threshold: f64,
-    /// How many times a step may be halved when tracking fails or curves veer.
+    /// How many times a step may be halved when tracking fails.
     pub max_depth: usize,
     /// Extra modes solved above the tracked ones, so that curves entering from above are seen.
     pub margin: usize,
@@ -466,7 +465,10 @@ impl Sweep<'_> {
             .filter(|&i| i < tracked && m[i].is_none())
             .collect();
         let veer = veering_pairs(&a, &b, &n, &m, tracked);
-        if (!failed.is_empty() || !veer.is_empty()) && depth < self.opts.max_depth {
+        // Subdivide where tracking fails. Veering (shapes mixing between two close curves) is
+        // reported but not subdivided: pairs split only by bearing anisotropy mix at every step,
+        // and halving would not resolve them, only multiply the work.
+        if !failed.is_empty() && depth < self.opts.max_depth {
             self.steps.push(a);
             let mid = 0.5 * (self.steps.last().map_or(target, |s| s.speed) + target);
             self.advance(mid, depth + 1)?;
@@ -621,7 +623,13 @@ pub fn campbell(
     }
     // One frequency scale for the whole sweep, so that state vectors compare across speeds.
     let sm = system.at_speed(speeds[0]);
-    let scale = eigen::frequency_scale(&dense(&sm.m), &dense(&sm.k));
+    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (mn, kn) = (fro(&sm.m), fro(&sm.k));
+    let scale = if mn > 0.0 && kn > 0.0 {
+        (kn / mn).sqrt()
+    } else {
+        1.0
+    };
     let mut sw = Sweep {
         model,
         system,

@@ -98,12 +98,15 @@ pub fn critical_speeds(
     orders: &[f64],
     max_speed: f64,
 ) -> Result<Vec<CriticalSpeed>, SolveError> {
-    let mut out = Vec::new();
+    let mut out: Vec<CriticalSpeed> = Vec::new();
+    let base = system.at_speed_bearings_only(0.0);
+    // Roots this close to Ω = 0 are rigid-body motions, not resonances.
+    let rigid = 1e-6 * eigen::frequency_scale(&dense(&base.m), &dense(&base.k));
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
     for &order in orders {
         let roots = synchronous_roots(system, order, 0.0)?;
         for (mut w, mut q) in roots {
-            if w.re <= 1e-9 || w.re.is_nan() {
+            if w.re <= rigid || w.re.is_nan() {
                 continue;
             }
             if has_tables {

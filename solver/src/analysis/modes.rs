@@ -256,7 +256,7 @@ pub fn modes(
             let q: Vec<c64> = p.right[..n].to_vec();
             out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
         }
-        for (q, right, left) in rigid_body_modes(&m, &k) {
+        for (q, right, left) in rigid_body_modes(&m, &k, rigid_tol) {
             let p = StatePair {
                 lambda: c64::new(0.0, 0.0),
                 right,
@@ -285,12 +285,28 @@ pub fn modes(
 /// λ = 0 is a defective eigenvalue of the state pencil (a Jordan block), so there is no left
 /// eigenvector with ψᴴBφ ≠ 0; the returned left vector is the dual [q/|q|²; 0], which is what
 /// mode tracking needs to recognise the same rigid motion at the next speed.
-fn rigid_body_modes(m: &Mat<f64>, k: &Mat<f64>) -> Vec<(Vec<c64>, Vec<c64>, Vec<c64>)> {
+fn rigid_body_modes(
+    m: &Mat<f64>,
+    k: &Mat<f64>,
+    rigid_tol: f64,
+) -> Vec<(Vec<c64>, Vec<c64>, Vec<c64>)> {
     let n = k.nrows();
     let Ok(svd) = k.svd() else { return Vec::new() };
     let s = svd.S().column_vector();
     let smax = (0..n).map(|i| s[i]).fold(0.0, f64::max);
-    let null: Vec<usize> = (0..n).filter(|&i| s[i] <= 1e-10 * smax).collect();
+    // Candidates from the smallest singular values; a soft but elastic mode (a very flexible
+    // support) can sit below the cut, so each must also have |λ|² = qᵀKq/qᵀMq within the
+    // rigid-body tolerance, or it is left to the eigensolver.
+    let v0 = svd.V();
+    let null: Vec<usize> = (0..n)
+        .filter(|&i| s[i] <= 1e-10 * smax)
+        .filter(|&i| {
+            let q = Mat::<f64>::from_fn(n, 1, |r, _| v0[(r, i)]);
+            let kq = (q.transpose() * k * &q)[(0, 0)].abs();
+            let mq = (q.transpose() * m * &q)[(0, 0)].abs();
+            mq > 0.0 && kq <= rigid_tol * rigid_tol * mq
+        })
+        .collect();
     if null.is_empty() {
         return Vec::new();
     }

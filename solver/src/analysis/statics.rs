@@ -35,6 +35,9 @@ pub fn static_gravity(model: &FeModel, system: &System) -> Result<StaticResult, 
     if n == 0 {
         return Err(SolveError::NoDofs);
     }
+    if n > crate::eigen::MAX_DENSE_DOFS {
+        return Err(crate::eigen::EigenError::TooLarge(n).into());
+    }
     let nf = system.dofs.n_full;
     let g_full: Vec<f64> = (0..nf)
         .map(|i| if i % 6 < 3 { model.gravity[i % 6] } else { 0.0 })
@@ -70,13 +73,17 @@ pub fn static_gravity(model: &FeModel, system: &System) -> Result<StaticResult, 
             y[(i, 0)] = utf[(i, 0)] / s[i];
         }
     }
-    let q = v * &y;
-    let resid = (&k * &q - &f).norm_l2();
-    if resid > 1e-8 * f.norm_l2().max(f64::MIN_POSITIVE) {
+    // Gravity must have no component along a free (null-space) direction of K.
+    let along_free = (0..n)
+        .filter(|&i| s[i] <= 1e-10 * smax)
+        .map(|i| utf[(i, 0)].abs())
+        .fold(0.0, f64::max);
+    if along_free > 1e-8 * f.norm_l2().max(f64::MIN_POSITIVE) {
         return Err(SolveError::Unsupported(
             "gravity pushes the model along a direction nothing supports (a rigid-body freedom); add a support or change `gravity`".into(),
         ));
     }
+    let q = v * &y;
     let qv: Vec<f64> = (0..n).map(|i| q[(i, 0)]).collect();
     let full = system.dofs.expand(&qv);
     let displacement: Vec<[f64; 6]> = full
@@ -88,7 +95,7 @@ pub fn static_gravity(model: &FeModel, system: &System) -> Result<StaticResult, 
         .bearings
         .iter()
         .map(|b| {
-            let (coefs, _) = b.coefs_at(model.rotors[b.rotor].speed(0.0));
+            let (coefs, _) = b.coefs_at(model.rotors[b.rotor].speed(0.0).abs());
             let t = rotation(&model.rotors[b.rotor].frame.rotation(), 1);
             let kl = bearing_local(&coefs, Target::K);
             let kg = t.transpose() * &kl * &t;

@@ -443,7 +443,7 @@ impl System {
         let mut clamped = Vec::new();
         for st in &self.bearings {
             let b = &self.bearing_tables[st.bearing];
-            let (coefs, outside) = b.coefs_at(self.rotor_speed(b.rotor, omega_ref));
+            let (coefs, outside) = b.coefs_at(self.rotor_speed(b.rotor, omega_ref).abs());
             if outside {
                 clamped.push(b.name.clone());
             }

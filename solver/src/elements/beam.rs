@@ -115,7 +115,7 @@ pub struct BeamProps {
     pub ix: f64,
     /// Second moment about local y (bending in the x–z plane), m⁴.
     pub iy: f64,
-    /// Torsion constant, m⁴ (also used as the polar area moment for torsional inertia).
+    /// Torsion constant (stiffness), m⁴. The torsional inertia uses Ix + Iy.
     pub j: f64,
     /// Timoshenko shear parameter of the x–z plane (0: Euler–Bernoulli).
     pub phi_x: f64,
@@ -157,7 +157,8 @@ pub fn beam_matrices(p: &BeamProps) -> BeamMatrices {
         add_plane(&mut m, &plane_mass_rotary(p.rho * p.ix, l, p.phi_y), false);
     }
     add_bar(&mut m, 2, rho_a * l / 3.0, rho_a * l / 6.0);
-    let rho_j = p.rho * p.j;
+    // Torsional inertia uses the polar moment Ix + Iy (for a circle, equal to J).
+    let rho_j = p.rho * (p.ix + p.iy);
     add_bar(&mut m, 5, rho_j * l / 3.0, rho_j * l / 6.0);
 
     // Gyroscopic coupling from the distributed polar inertia ρ·Ip (Ip = Ix + Iy). In plane

@@ -12,8 +12,9 @@ use crate::model::ShaftElement;
 /// Section properties of a (possibly tapered) hollow circular shaft element.
 ///
 /// A tapered element uses the length-averaged area and second moment of a linear diameter
-/// variation (exact for the mass, an approximation for stiffness that improves as the element
-/// is refined); uniform elements are exact.
+/// variation with the uniform-element shape functions: its total mass is exact, but the mass
+/// distribution (CG, diametral inertia) and the stiffness are approximate, so split a strong
+/// taper into several elements (`n` in the station table). Uniform elements are exact.
 pub fn shaft_props(e: &ShaftElement, length: f64, shear: bool, rotary_inertia: bool) -> BeamProps {
     let mean2 = |a: f64, b: f64| (a * a + a * b + b * b) / 3.0;
     let mean4 = |a: f64, b: f64| {

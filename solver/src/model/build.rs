@@ -204,8 +204,9 @@ pub struct Bearing {
 }
 
 impl Bearing {
-    /// Coefficients at rotor speed `omega` by linear interpolation, clamped at the table ends;
-    /// the flag says whether `omega` lay outside the table.
+    /// Coefficients at rotor speed `omega` (its magnitude is what tables are given against) by
+    /// linear interpolation, clamped at the table ends; the flag says whether `omega` lay outside
+    /// the table.
     pub fn coefs_at(&self, omega: f64) -> (BearingCoefs, bool) {
         let n = self.speeds.len();
         if n < 2 {
