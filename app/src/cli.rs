@@ -42,6 +42,10 @@ enum Command {
         /// Unit for frequencies in the table: rpm, Hz or rad/s.
         #[arg(long, default_value = "rad/s")]
         unit: String,
+        /// Eigensolver: dense (every mode; the reference) or sparse (the --count lowest elastic
+        /// modes; for large models).
+        #[arg(long, default_value = "dense")]
+        method: String,
     },
     /// Campbell diagram: modes tracked over a speed range by their eigenvectors (NC2O).
     Campbell {
@@ -68,6 +72,9 @@ enum Command {
         /// Include the NC2O matrix of every step in the JSON.
         #[arg(long)]
         nc2o: bool,
+        /// Eigensolver: dense or sparse.
+        #[arg(long, default_value = "dense")]
+        method: String,
     },
     /// Critical speeds from the synchronous eigenproblem, with their damping.
     Critical {
@@ -151,6 +158,7 @@ pub fn run() -> ExitCode {
         count: "12".into(),
         json: false,
         unit: "rad/s".into(),
+        method: "dense".into(),
     });
     let result = match command {
         Command::Check { model } => check(model.as_deref()),
@@ -160,7 +168,9 @@ pub fn run() -> ExitCode {
             count,
             json,
             unit,
-        } => modes(model.as_deref(), &speed, &count, json, &unit),
+            method,
+        } => parse_method(&method)
+            .and_then(|m| modes(model.as_deref(), &speed, &count, json, &unit, m)),
         Command::Static { model, json } => statics(model.as_deref(), json),
         Command::Ucs {
             model,
@@ -184,6 +194,7 @@ pub fn run() -> ExitCode {
             json,
             csv,
             nc2o,
+            method,
         } => campbell(
             model.as_deref(),
             &CampbellArgs {
@@ -194,6 +205,7 @@ pub fn run() -> ExitCode {
                 json,
                 csv,
                 nc2o,
+                method,
             },
         ),
     };
@@ -285,12 +297,21 @@ fn parse_count(s: &str) -> Result<Option<usize>, Failure> {
     }
 }
 
+fn parse_method(s: &str) -> Result<analysis::Method, Failure> {
+    match s {
+        "dense" => Ok(analysis::Method::Dense),
+        "sparse" => Ok(analysis::Method::Sparse),
+        _ => Err(user(format!("error: --method '{s}': use dense or sparse"))),
+    }
+}
+
 fn modes(
     path: Option<&Path>,
     speed: &str,
     count: &str,
     json: bool,
     unit: &str,
+    method: analysis::Method,
 ) -> Result<String, Failure> {
     let omega = parse_speed(speed).map_err(|e| user(format!("error: --speed: {e}")))?;
     let count = parse_count(count)?;
@@ -299,6 +320,7 @@ fn modes(
     let (model, system) = load(path)?;
     let opts = ModeOptions {
         count,
+        method,
         ..ModeOptions::default()
     };
     let result = analysis::modes(&model, &system, omega, &opts).map_err(solver)?;
@@ -460,6 +482,7 @@ struct CampbellArgs {
     json: bool,
     csv: Option<PathBuf>,
     nc2o: bool,
+    method: String,
 }
 
 fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
@@ -498,6 +521,7 @@ fn campbell(path: Option<&Path>, a: &CampbellArgs) -> Result<String, Failure> {
     let opts = analysis::CampbellOptions {
         modes,
         threshold,
+        method: parse_method(&a.method)?,
         ..Default::default()
     };
     let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;

@@ -263,10 +263,39 @@ fn sweep_argument_errors() {
         &["critical", "--orders", "two"],
         &["ucs", "--stiffness", "1e9:1e5:10"],
         &["ucs", "--stiffness", "0:1e5:10"],
+        &["modes", "--method", "qr"],
+        &["campbell", "--method", "qr"],
     ] {
         let o = whirl(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let err = stderr(&o);
         assert!(err.starts_with("error: "), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn sparse_method_reproduces_the_published_modes() {
+    let v = json(&[
+        "modes",
+        "assets/models/friswell_5_9_1.toml",
+        "--speed",
+        "4000rpm",
+        "--count",
+        "6",
+        "--method",
+        "sparse",
+        "--json",
+    ]);
+    let wd: Vec<f64> = v["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["wd_rad_s"].as_f64().unwrap())
+        .collect();
+    for (got, want) in wd
+        .iter()
+        .zip([85.39, 87.80, 251.78, 294.71, 600.18, 650.41])
+    {
+        assert!((got - want).abs() / want < 5e-4, "{got} vs {want}");
     }
 }

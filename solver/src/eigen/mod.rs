@@ -24,12 +24,15 @@ pub enum EigenError {
     #[error("the shifted system matrix is singular; try another shift")]
     Singular,
     /// The problem is larger than the dense path accepts.
-    #[error("{0} DOFs is too many for the dense eigensolver (at most {MAX_DENSE_DOFS})")]
+    #[error(
+        "{0} DOFs is too many for the dense eigensolver (at most {MAX_DENSE_DOFS}); use the sparse one (--method sparse)"
+    )]
     TooLarge(usize),
 }
 
-/// The dense path refuses larger problems (its memory grows with (2n)²).
-pub const MAX_DENSE_DOFS: usize = 4000;
+/// The dense path refuses larger problems: its time grows with (2n)³ (about 10 minutes at
+/// 1500 DOF on a 2-core machine) and its memory with (2n)².
+pub const MAX_DENSE_DOFS: usize = 1500;
 
 /// One eigenpair of the state pencil.
 #[derive(Debug, Clone)]
