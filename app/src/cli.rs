@@ -709,7 +709,6 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
 }
 
 fn bench(json: bool, runs: &str) -> Result<String, Failure> {
-    use std::time::Instant;
     use whirl_solver::bench;
     let runs = match runs.parse::<usize>() {
         Ok(n) if n > 0 => n,
@@ -723,10 +722,6 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         let model = FeModel::from_document(doc).map_err(|e| solver(e.to_string()))?;
         let system = System::assemble(&model);
         Ok((model, system))
-    };
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
     };
     let rpm = std::f64::consts::PI / 30.0;
     let sweep = |n: usize, top: f64| -> Vec<f64> {
@@ -743,34 +738,31 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         ..Default::default()
     };
     let speeds = sweep(101, 20000.0);
-    let mut times = Vec::new();
-    for _ in 0..runs {
-        let t = Instant::now();
-        let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
-        times.push(t.elapsed().as_secs_f64());
-        std::hint::black_box(c);
-    }
+    let t = time_median(runs, || {
+        analysis::campbell(&model, &system, &speeds, &opts)
+            .map(drop)
+            .map_err(solver)
+    })?;
     cases.push((
         "campbell_340dof_101x12".into(),
-        median(times),
+        t,
         0.05,
         format!("{} DOF, sparse", system.dofs.n()),
     ));
+    eprintln!("bench: campbell_340dof_101x12 {t:.4} s");
 
-    let mut times = Vec::new();
-    for _ in 0..runs {
-        let t = Instant::now();
-        let c =
-            analysis::critical_speeds(&model, &system, &[1.0], 20000.0 * rpm).map_err(solver)?;
-        times.push(t.elapsed().as_secs_f64());
-        std::hint::black_box(c);
-    }
+    let t = time_median(runs, || {
+        analysis::critical_speeds(&model, &system, &[1.0], 20000.0 * rpm)
+            .map(drop)
+            .map_err(solver)
+    })?;
     cases.push((
         "critical_340dof_1x".into(),
-        median(times),
+        t,
         0.02,
         "dense synchronous QZ".into(),
     ));
+    eprintln!("bench: critical_340dof_1x {t:.4} s");
 
     let (model, system) = build(&bench::rotor_in_casing(2000))?;
     let opts = analysis::CampbellOptions {
@@ -779,17 +771,15 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         ..Default::default()
     };
     let speeds = sweep(51, 10000.0);
-    let mut times = Vec::new();
     // One run: the case takes long enough to time on its own.
-    for _ in 0..1 {
-        let t = Instant::now();
-        let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
-        times.push(t.elapsed().as_secs_f64());
-        std::hint::black_box(c);
-    }
+    let t = time_median(1, || {
+        analysis::campbell(&model, &system, &speeds, &opts)
+            .map(drop)
+            .map_err(solver)
+    })?;
     cases.push((
         "campbell_2000node_51x20".into(),
-        median(times),
+        t,
         5.0,
         format!("{} DOF, sparse", system.dofs.n()),
     ));
@@ -810,4 +800,16 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         out += &format!("{n:<26} {m:>12.4} {t:>10.3}  {note}{flag}\n");
     }
     Ok(out.trim_end().to_owned())
+}
+
+/// Median wall time of `runs` calls of `f`, in seconds.
+fn time_median(runs: usize, mut f: impl FnMut() -> Result<(), Failure>) -> Result<f64, Failure> {
+    let mut times = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let t = std::time::Instant::now();
+        f()?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times[times.len() / 2])
 }
