@@ -48,34 +48,7 @@ enum Command {
         method: String,
     },
     /// Campbell diagram: modes tracked over a speed range by their eigenvectors (NC2O).
-    Campbell {
-        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
-        model: Option<PathBuf>,
-        /// Speed range start:stop:count, e.g. 0:10000rpm:101.
-        #[arg(long, default_value = "0:10000rpm:101")]
-        speeds: String,
-        /// Number of curves tracked (lowest modes).
-        #[arg(long, default_value = "12")]
-        modes: String,
-        /// Excitation orders for crossings, e.g. 1,2,0.5.
-        #[arg(long, default_value = "1")]
-        orders: String,
-        /// NC2O matching threshold in (0, 1].
-        #[arg(long, default_value = "0.7")]
-        threshold: String,
-        /// Print one JSON object.
-        #[arg(long, conflicts_with = "csv")]
-        json: bool,
-        /// Write the curve points to a CSV file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Include the NC2O matrix of every step in the JSON.
-        #[arg(long)]
-        nc2o: bool,
-        /// Eigensolver: dense or sparse.
-        #[arg(long, default_value = "dense")]
-        method: String,
-    },
+    Campbell(CampbellArgs),
     /// Critical speeds from the synchronous eigenproblem, with their damping.
     Critical {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -185,29 +158,7 @@ pub fn run() -> ExitCode {
             max,
             json,
         } => critical(model.as_deref(), &orders, &max, json),
-        Command::Campbell {
-            model,
-            speeds,
-            modes,
-            orders,
-            threshold,
-            json,
-            csv,
-            nc2o,
-            method,
-        } => campbell(
-            model.as_deref(),
-            &CampbellArgs {
-                speeds,
-                modes,
-                orders,
-                threshold,
-                json,
-                csv,
-                nc2o,
-                method,
-            },
-        ),
+        Command::Campbell(args) => campbell(&args),
     };
     match result {
         Ok(text) => {
@@ -474,14 +425,34 @@ fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
     Ok(out.trim_end().to_owned())
 }
 
+/// Arguments of `whirl campbell`.
+#[derive(clap::Args)]
 struct CampbellArgs {
+    /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+    model: Option<PathBuf>,
+    /// Speed range start:stop:count, e.g. 0:10000rpm:101.
+    #[arg(long, default_value = "0:10000rpm:101")]
     speeds: String,
+    /// Number of curves tracked (lowest modes).
+    #[arg(long, default_value = "12")]
     modes: String,
+    /// Excitation orders for crossings, e.g. 1,2,0.5.
+    #[arg(long, default_value = "1")]
     orders: String,
+    /// NC2O matching threshold in (0, 1].
+    #[arg(long, default_value = "0.7")]
     threshold: String,
+    /// Print one JSON object.
+    #[arg(long, conflicts_with = "csv")]
     json: bool,
+    /// Write the curve points to a CSV file.
+    #[arg(long)]
     csv: Option<PathBuf>,
+    /// Include the NC2O matrix of every step in the JSON.
+    #[arg(long)]
     nc2o: bool,
+    /// Eigensolver: dense or sparse.
+    #[arg(long, default_value = "dense")]
     method: String,
 }
 
@@ -496,7 +467,8 @@ fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
         .collect()
 }
 
-fn campbell(path: Option<&Path>, a: &CampbellArgs) -> Result<String, Failure> {
+fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
+    let path = a.model.as_deref();
     let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
     let modes = match a.modes.parse::<usize>() {
         Ok(n) if n > 0 => n,

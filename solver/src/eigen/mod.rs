@@ -103,8 +103,8 @@ impl Pencil {
 /// aggressive early deflation overflows an index on pencils with many repeated eigenvalues
 /// (isotropic rotors at rest), so it is switched off; for the dense sizes accepted here the
 /// unblocked sweep costs the same order of work.
-fn qz_params() -> gevd::GevdParams {
-    let mut p = <gevd::GevdParams as faer::Auto<f64>>::auto();
+fn qz_params<T: faer::traits::ComplexField>() -> gevd::GevdParams {
+    let mut p = <gevd::GevdParams as faer::Auto<T>>::auto();
     p.schur.blocking_threshold = usize::MAX;
     p
 }
@@ -130,8 +130,6 @@ pub fn dense_complex_gevd(
     )
     .or(faer::linalg::temp_mat_scratch::<c64>(n + 8, 8));
     let mut mem = MemBuffer::new(scratch);
-    let mut p = <gevd::GevdParams as faer::Auto<c64>>::auto();
-    p.schur.blocking_threshold = usize::MAX;
     gevd::gevd_cplx(
         a.as_mut(),
         b.as_mut(),
@@ -141,7 +139,7 @@ pub fn dense_complex_gevd(
         Some(ur.as_mut()),
         par,
         MemStack::new(&mut mem),
-        p.into(),
+        qz_params::<c64>().into(),
     )
     .map_err(|_| EigenError::NoConvergence)?;
     Ok((
@@ -187,7 +185,7 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
         Some(ur.as_mut()),
         par,
         MemStack::new(&mut mem),
-        qz_params().into(),
+        qz_params::<f64>().into(),
     )
     .map_err(|_| EigenError::NoConvergence)?;
 
