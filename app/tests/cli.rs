@@ -210,12 +210,14 @@ fn campbell_json_contract() {
     }
     let crit = v["critical_speeds"].as_array().unwrap();
     assert!(crit.iter().any(|c| c["order"] == 1.0) && crit.iter().any(|c| c["order"] == 2.0));
-    // The first forward 1X crossing is Friswell 5.9.1's first forward critical (≈ 86.9 rad/s).
+    // The first forward curve rises from 86.66 (0 rpm) to 87.80 rad/s (4000 rpm, validation
+    // table), so it meets ω = Ω between those two values.
     let fw = crit
         .iter()
         .find(|c| c["order"] == 1.0 && c["whirl"] == "FW")
         .unwrap();
-    assert!((fw["speed_rad_s"].as_f64().unwrap() - 86.90).abs() < 0.1);
+    let w = fw["speed_rad_s"].as_f64().unwrap();
+    assert!(w > 86.66 && w < 87.80, "{w}");
     assert!(
         v["instability_onsets"].as_array().unwrap().is_empty(),
         "undamped: no onsets"
@@ -234,8 +236,20 @@ fn critical_and_ucs_json() {
         "3000rpm",
         "--json",
     ]);
+    // Below 3000 rpm (314.2 rad/s) the validation table's curves give exactly four 1X
+    // crossings, each between its 0 and 4000 rpm frequencies: BW1 85.39–86.66, FW1 86.66–87.80,
+    // BW2 251.78–274.31, FW2 274.31–294.71 rad/s (the next pair starts at 716.79).
     let list = v["critical_speeds"].as_array().unwrap();
     assert_eq!(list.len(), 4, "{v}");
+    for (c, (lo, hi)) in list.iter().zip([
+        (85.39, 86.66),
+        (86.66, 87.80),
+        (251.78, 274.31),
+        (274.31, 294.71),
+    ]) {
+        let w = c["speed_rad_s"].as_f64().unwrap();
+        assert!(w > lo && w < hi, "{w} outside ({lo}, {hi})");
+    }
     let v = json(&[
         "ucs",
         "assets/models/jeffcott.toml",
