@@ -10,7 +10,9 @@
 
 use faer::c64;
 
-use super::modes::{Method, Mode, ModeOptions, SolveError, Whirl, classify, modes};
+use super::modes::{
+    Method, Mode, ModeOptions, SolveError, SparseCache, Whirl, classify, modes_cached,
+};
 use crate::assembly::{Sparse, System};
 use crate::model::FeModel;
 
@@ -192,13 +194,20 @@ fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
 /// The NC2O matrix (SPEC §5) between modes `a` (mass matrix `ma`) and modes `b` (`mb`), all
 /// solved with the same pencil scale.
 pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<f64>> {
+    // B·φ once per vector and mass matrix; every entry is then a plain inner product.
+    let bphi = |m: &Sparse, modes: &[Mode]| -> Vec<Vec<c64>> {
+        modes.iter().map(|md| apply_b(m, &md.right)).collect()
+    };
+    let (ba_a, ba_b, bb_a, bb_b) = (bphi(ma, a), bphi(ma, b), bphi(mb, a), bphi(mb, b));
     let da: Vec<f64> = a
         .iter()
-        .map(|m| bprod(ma, &m.left, &m.right).norm())
+        .zip(&ba_a)
+        .map(|(m, bp)| inner(&m.left, bp).norm())
         .collect();
     let db: Vec<f64> = b
         .iter()
-        .map(|m| bprod(mb, &m.left, &m.right).norm())
+        .zip(&bb_b)
+        .map(|(m, bp)| inner(&m.left, bp).norm())
         .collect();
     a.iter()
         .enumerate()
@@ -206,12 +215,37 @@ pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<
             b.iter()
                 .enumerate()
                 .map(|(j, mj)| {
-                    bprod(ma, &mi.left, &mj.right).norm() * bprod(mb, &mj.left, &mi.right).norm()
+                    inner(&mi.left, &ba_b[j]).norm() * inner(&mj.left, &bb_a[i]).norm()
                         / (da[i] * db[j])
                 })
                 .collect()
         })
         .collect()
+}
+
+/// B·φ with B = blockdiag(I, M).
+fn apply_b(m: &Sparse, phi: &[c64]) -> Vec<c64> {
+    let n = phi.len() / 2;
+    let mut out = phi.to_vec();
+    out[n..].fill(c64::new(0.0, 0.0));
+    let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
+    for j in 0..n {
+        let pj = phi[n + j];
+        if pj == c64::new(0.0, 0.0) {
+            continue;
+        }
+        for p in cp[j]..cp[j + 1] {
+            out[n + ri[p]] += pj * v[p];
+        }
+    }
+    out
+}
+
+/// ψᴴx.
+fn inner(psi: &[c64], x: &[c64]) -> c64 {
+    psi.iter()
+        .zip(x)
+        .fold(c64::new(0.0, 0.0), |s, (a, b)| s + a.conj() * b)
 }
 
 /// Groups of nearly equal eigenvalues (within 1 % of each other): pairs whose eigenvectors may
@@ -321,6 +355,8 @@ struct Sweep<'a> {
     next_curve: usize,
     /// Steps of the speed list solved ahead, in parallel, by speed (bit pattern).
     solved: std::collections::HashMap<u64, Step>,
+    /// Sparse-solver state for the speeds solved in order (subdivision).
+    cache: SparseCache,
 }
 
 /// Solves one speed of a sweep: the lowest `window` elastic modes.
@@ -330,8 +366,9 @@ fn solve_step(
     mode_opts: &ModeOptions,
     window: usize,
     speed: f64,
+    cache: &mut SparseCache,
 ) -> Result<Step, SolveError> {
-    let r = modes(model, system, speed, mode_opts)?;
+    let r = modes_cached(model, system, speed, mode_opts, cache)?;
     let modes: Vec<Mode> = r
         .modes
         .into_iter()
@@ -353,7 +390,14 @@ impl Sweep<'_> {
             return Ok(s);
         }
         let window = self.opts.modes + self.opts.margin;
-        solve_step(self.model, self.system, &self.mode_opts, window, speed)
+        solve_step(
+            self.model,
+            self.system,
+            &self.mode_opts,
+            window,
+            speed,
+            &mut self.cache,
+        )
     }
 
     /// Rotates each cluster of repeated eigenvalues of `a` onto the vectors of `b` that its
@@ -645,6 +689,7 @@ pub fn campbell(
         nc2o: Vec::new(),
         next_curve: 0,
         solved: Default::default(),
+        cache: SparseCache::default(),
     };
     // The speeds of the list are independent: solve them on all cores first; tracking (and the
     // few speeds that subdivision adds) then runs in order.
@@ -661,8 +706,10 @@ pub fn campbell(
             .map(|part| {
                 let mo = &sw.mode_opts;
                 scope.spawn(move || {
+                    // Consecutive speeds warm-start each other within a thread.
+                    let mut cache = SparseCache::default();
                     part.iter()
-                        .map(|&s| solve_step(model, system, mo, window, s))
+                        .map(|&s| solve_step(model, system, mo, window, s, &mut cache))
                         .collect::<Result<Vec<_>, _>>()
                 })
             })

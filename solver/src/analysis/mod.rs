@@ -11,6 +11,9 @@ pub use campbell::{
     OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
 };
 pub use critical::{BearingCurve, CriticalSpeed, UcsMap, critical_speeds, ucs_map};
-pub use modes::{EnergyShares, Method, Mode, ModeOptions, Modes, Orbit, SolveError, Whirl, modes};
+pub use modes::{
+    EnergyShares, Method, Mode, ModeOptions, Modes, Orbit, SolveError, SparseCache, Whirl, modes,
+    modes_cached,
+};
 pub use statics::{BearingReaction, StaticResult, static_gravity};
 pub use summary::{RotorSummary, rotor_summaries};

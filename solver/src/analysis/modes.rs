@@ -2,7 +2,7 @@
 
 use faer::{Mat, c64};
 
-use crate::assembly::{SpeedMatrices, System, dense};
+use crate::assembly::{Sparse, SpeedMatrices, System, dense};
 use crate::eigen::{self, EigenError, Pencil, StatePair};
 use crate::model::FeModel;
 
@@ -209,12 +209,154 @@ pub enum SolveError {
     Unsupported(String),
 }
 
-/// Complex modes of an assembled model at reference speed `omega_ref` (rad/s), dense path.
+/// State kept between the sparse solves of a sweep, per DOF block of the system: the
+/// symbolic factorisation, the warm start, and the last result with the matrices it came from
+/// (a block that no speed term touches — axial or torsional motion on constant bearings — is
+/// then solved once for the whole sweep).
+#[derive(Debug, Clone, Default)]
+pub struct SparseCache {
+    blocks: Vec<BlockState>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct BlockState {
+    pattern: Option<eigen::ShiftPattern>,
+    warm: eigen::WarmStart,
+    last: Option<LastSolve>,
+}
+
+#[derive(Debug, Clone)]
+struct LastSolve {
+    mats: [Sparse; 3],
+    scale: f64,
+    nev: usize,
+    pairs: Vec<StatePair>,
+}
+
+fn same(a: &Sparse, b: &Sparse) -> bool {
+    a.nrows() == b.nrows()
+        && a.col_ptr() == b.col_ptr()
+        && a.row_idx() == b.row_idx()
+        && a.val() == b.val()
+}
+
+/// The `nev` modes nearest the shift of the sparse solver, block by block: each block gives
+/// its own `nev` nearest (so none of the overall nearest can be missing), and the union is cut
+/// back to the `nev` nearest.
+fn sparse_pairs(
+    system: &System,
+    sm: &SpeedMatrices,
+    scale: f64,
+    nev: usize,
+    cache: &mut SparseCache,
+) -> Result<Vec<StatePair>, SolveError> {
+    let n = system.dofs.n();
+    let blocks = &system.blocks;
+    if cache.blocks.len() != blocks.len() {
+        cache.blocks = vec![BlockState::default(); blocks.len()];
+    }
+    let sopts = eigen::SparseOptions {
+        nev,
+        ..Default::default()
+    };
+    let mut pos = vec![usize::MAX; n];
+    let mut all: Vec<StatePair> = Vec::new();
+    for (idx, st) in blocks.iter().zip(&mut cache.blocks) {
+        let nb = idx.len();
+        let mats = if blocks.len() == 1 {
+            [sm.m.clone(), sm.c.clone(), sm.k.clone()]
+        } else {
+            for (l, &g) in idx.iter().enumerate() {
+                pos[g] = l;
+            }
+            let r = [&sm.m, &sm.c, &sm.k].map(|a| crate::assembly::restrict(a, idx, &pos));
+            for &g in idx {
+                pos[g] = usize::MAX;
+            }
+            r
+        };
+        // A block without mass has no finite eigenvalues.
+        if mats[0].val().iter().all(|v| *v == 0.0) {
+            continue;
+        }
+        let nev_b = nev.min(nb);
+        let reuse = st.last.as_ref().filter(|l| {
+            l.scale == scale && l.nev == nev_b && (0..3).all(|i| same(&l.mats[i], &mats[i]))
+        });
+        let pairs = match reuse {
+            Some(l) => l.pairs.clone(),
+            None => {
+                let [m, c, k] = &mats;
+                if !st
+                    .pattern
+                    .as_ref()
+                    .is_some_and(|p| p.covers(m) && p.covers(c) && p.covers(k))
+                {
+                    st.pattern = Some(eigen::ShiftPattern::new(m, c, k)?);
+                }
+                let opts = eigen::SparseOptions {
+                    nev: nev_b,
+                    ..sopts.clone()
+                };
+                let pairs = eigen::sparse_eigenpairs(
+                    m,
+                    c,
+                    k,
+                    scale,
+                    &opts,
+                    st.pattern.as_ref(),
+                    Some(&mut st.warm),
+                )?;
+                st.last = Some(LastSolve {
+                    mats: mats.clone(),
+                    scale,
+                    nev: nev_b,
+                    pairs: pairs.clone(),
+                });
+                pairs
+            }
+        };
+        if blocks.len() == 1 {
+            all.extend(pairs);
+            continue;
+        }
+        let embed = |v: &[c64]| -> Vec<c64> {
+            let mut out = vec![c64::new(0.0, 0.0); 2 * n];
+            for (l, &g) in idx.iter().enumerate() {
+                out[g] = v[l];
+                out[n + g] = v[nb + l];
+            }
+            out
+        };
+        all.extend(pairs.into_iter().map(|p| StatePair {
+            lambda: p.lambda,
+            right: embed(&p.right),
+            left: embed(&p.left),
+        }));
+    }
+    let dist = |p: &StatePair| (p.lambda / scale - c64::new(sopts.shift, 0.0)).norm();
+    all.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+    all.truncate(nev);
+    Ok(all)
+}
+
+/// Complex modes of an assembled model at reference speed `omega_ref` (rad/s).
 pub fn modes(
     model: &FeModel,
     system: &System,
     omega_ref: f64,
     opts: &ModeOptions,
+) -> Result<Modes, SolveError> {
+    modes_cached(model, system, omega_ref, opts, &mut SparseCache::default())
+}
+
+/// [`modes`] with the state of a sweep's previous sparse solves (see [`SparseCache`]).
+pub fn modes_cached(
+    model: &FeModel,
+    system: &System,
+    omega_ref: f64,
+    opts: &ModeOptions,
+    cache: &mut SparseCache,
 ) -> Result<Modes, SolveError> {
     if !omega_ref.is_finite() {
         return Err(SolveError::BadSpeed(omega_ref));
@@ -235,12 +377,8 @@ pub fn modes(
         }
     });
     if opts.method == Method::Sparse {
-        let sopts = eigen::SparseOptions {
-            nev: opts.count.unwrap_or(12).min(n),
-            ..Default::default()
-        };
-        let pairs = eigen::sparse_eigenpairs(&sm.m, &sm.c, &sm.k, scale, &sopts, None)?;
-        for p in pairs {
+        let nev = opts.count.unwrap_or(12).min(n);
+        for p in sparse_pairs(system, &sm, scale, nev, cache)? {
             let q: Vec<c64> = p.right[..n].to_vec();
             out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
         }
@@ -414,7 +552,7 @@ pub fn classify(
 }
 
 /// Frobenius norm of a sparse matrix.
-fn sparse_norm(a: &crate::assembly::Sparse) -> f64 {
+fn sparse_norm(a: &Sparse) -> f64 {
     a.val().iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 

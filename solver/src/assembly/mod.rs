@@ -204,6 +204,74 @@ pub struct System {
     pub bearing_tables: Vec<Bearing>,
     /// Per rotor (ratio, offset).
     pub rotor_speeds: Vec<(f64, f64)>,
+    /// Groups of reduced DOFs that no matrix term couples at any speed (typically the lateral,
+    /// the axial and the torsional motion of rotors on ordinary bearings), each sorted, in
+    /// order of their first DOF. The eigenproblem splits into one problem per group.
+    pub blocks: Vec<Vec<usize>>,
+}
+
+/// Connected components of the coupling graph of the given terms (entries of exact zero do
+/// not couple).
+fn dof_blocks(n: usize, mats: &[&Sparse], stamps: &[&UnitStamp]) -> Vec<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let join = |p: &mut Vec<usize>, a: usize, b: usize| {
+        let (ra, rb) = (root(p, a), root(p, b));
+        if ra != rb {
+            p[ra.max(rb)] = ra.min(rb);
+        }
+    };
+    for a in mats {
+        let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+        for j in 0..a.ncols() {
+            for p in cp[j]..cp[j + 1] {
+                if v[p] != 0.0 {
+                    join(&mut parent, ri[p], j);
+                }
+            }
+        }
+    }
+    for st in stamps {
+        for &(i, j, w) in st.iter() {
+            if w != 0.0 {
+                join(&mut parent, i, j);
+            }
+        }
+    }
+    let mut index = vec![usize::MAX; n];
+    let mut blocks: Vec<Vec<usize>> = Vec::new();
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        if index[r] == usize::MAX {
+            index[r] = blocks.len();
+            blocks.push(Vec::new());
+        }
+        blocks[index[r]].push(i);
+    }
+    blocks
+}
+
+/// The submatrix of `a` on the sorted DOF list `idx` (`pos[i]` is i's place in `idx`, or
+/// `usize::MAX`).
+pub fn restrict(a: &Sparse, idx: &[usize], pos: &[usize]) -> Sparse {
+    let mut t = Vec::new();
+    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+    for (jl, &j) in idx.iter().enumerate() {
+        for p in cp[j]..cp[j + 1] {
+            let il = pos[ri[p]];
+            if il != usize::MAX {
+                t.push(Triplet::new(il, jl, v[p]));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(idx.len(), idx.len(), &t)
+        .expect("restricted triplets lie inside the block")
 }
 
 /// 6×6 (or 12×12) rotation: rows of `r` are local axes; q_local = T·q_global.
@@ -376,14 +444,14 @@ impl System {
             c.add(&dofs, &full, &kl, sr.beta);
         }
 
-        let bearings = model
+        let bearings: Vec<BearingStamp> = model
             .bearings
             .iter()
             .enumerate()
             .map(|(bi, b)| bearing_stamp(model, &dofs, bi, b))
             .collect();
 
-        let rotors = rot
+        let rotors: Vec<RotorMatrices> = rot
             .iter()
             .map(|(g, kc)| RotorMatrices {
                 g: g.build(n),
@@ -393,10 +461,22 @@ impl System {
         let nf = dofs.n_full;
         let m_full = SparseColMat::try_new_from_triplets(nf, nf, &m_full)
             .expect("full-DOF triplets lie inside the matrix");
+        let (m, c, k) = (m.build(n), c.build(n), k.build(n));
+        let mut mats: Vec<&Sparse> = vec![&m, &c, &k];
+        for r in &rotors {
+            mats.push(&r.g);
+            mats.push(&r.kc);
+        }
+        let stamps: Vec<&UnitStamp> = bearings
+            .iter()
+            .flat_map(|b: &BearingStamp| b.parts.iter().map(|p| &p.2))
+            .collect();
+        let blocks = dof_blocks(n, &mats, &stamps);
         Self {
-            m: m.build(n),
-            c: c.build(n),
-            k: k.build(n),
+            blocks,
+            m,
+            c,
+            k,
             rotors,
             bearings,
             m_full,

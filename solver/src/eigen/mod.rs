@@ -7,7 +7,7 @@
 
 mod sparse;
 
-pub use sparse::{SparseOptions, sparse_eigenpairs};
+pub use sparse::{ShiftPattern, SparseOptions, WarmStart, sparse_eigenpairs};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::gevd;

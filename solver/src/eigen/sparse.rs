@@ -1,17 +1,24 @@
-//! Shift-invert Arnoldi on the sparse state pencil: the modes nearest a (real) shift, with left
-//! eigenvectors from the adjoint operator.
+//! Shift-invert block Arnoldi on the sparse state pencil: the modes nearest a real shift, with
+//! left eigenvectors by inverse iteration on the transposed quadratic problem.
 //!
 //! With the scaled pencil A x = λ̂ B x of [`super::Pencil`] and a real shift σ, the operator
 //! T = (A − σB)⁻¹B is applied without forming A: for y = T x,
 //! Q(σ) y₁ = −M x₂ − (Ĉ + σM) x₁, y₂ = x₁ + σ y₁, with Q(σ) = K̂ + σĈ + σ²M factorised once
 //! (sparse LU). Its eigenvalues θ = 1/(λ̂ − σ) are largest for the λ̂ nearest σ, i.e. the
-//! lowest modes for σ just below 0. The adjoint T' = (Aᵀ − σBᵀ)⁻¹Bᵀ uses the same factors
-//! (Qᵀ y₂ = −x₁ − σ M ᵀx₂, y₁ = Mᵀx₂ + (Ĉᵀ + σMᵀ) y₂); its eigenvectors are the conjugated
-//! left eigenvectors ψ̄ of the pencil.
+//! lowest modes for σ just below 0.
+//!
+//! A left eigenvector ψ (ψᴴA = λ̂ψᴴB) of the real pencil has ψ̄ = [z₁; z₂] with
+//! Q(λ̂)ᵀz₂ = 0 and z₁ = (λ̂Mᵀ + Ĉᵀ)z₂, Q(λ) = K̂ + λĈ + λ²M. With λ̂ converged to rounding, one
+//! complex factorisation of Q(λ̂) and two transposed solves give z₂ (inverse iteration with an
+//! exact shift); this is far cheaper than a second Krylov process on the adjoint operator.
+//!
+//! Everything runs in real arithmetic (T is real for a real shift): a complex mode is a
+//! conjugate pair of Ritz values of the real block-Hessenberg matrix.
 
 use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Mat, c64};
+use faer::{Col, Conj, Mat, c64};
 
 use super::{EigenError, StatePair, biorthonormalise_with};
 use crate::assembly::{Sparse, triplets};
@@ -37,264 +44,648 @@ impl Default for SparseOptions {
     }
 }
 
-fn spmv(a: &Sparse, x: &[c64], transpose: bool, out: &mut [c64], scale: f64) {
+/// y += s·A x (or s·Aᵀ x).
+fn spmv(a: &Sparse, x: &[f64], transpose: bool, out: &mut [f64], s: f64) {
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
     for j in 0..a.ncols() {
-        for p in cp[j]..cp[j + 1] {
-            let (r, w) = (ri[p], v[p] * scale);
-            if transpose {
-                out[j] += x[r] * w;
-            } else {
-                out[r] += x[j] * w;
+        let range = cp[j]..cp[j + 1];
+        if transpose {
+            let mut acc = 0.0;
+            for p in range {
+                acc += v[p] * x[ri[p]];
+            }
+            out[j] += s * acc;
+        } else {
+            let xj = s * x[j];
+            if xj != 0.0 {
+                for p in range {
+                    out[ri[p]] += v[p] * xj;
+                }
             }
         }
+    }
+}
+
+/// The sparsity pattern of Q(λ) = K̂ + λĈ + λ²M with its symbolic LU analysis, made once and
+/// reused for every factorisation of a sweep (the pattern does not change with speed or with
+/// λ, only the values).
+#[derive(Clone)]
+pub struct ShiftPattern {
+    symbolic: SymbolicLu<usize>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl std::fmt::Debug for ShiftPattern {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ShiftPattern")
+            .field("n", &(self.col_ptr.len() - 1))
+            .field("nnz", &self.row_idx.len())
+            .finish()
+    }
+}
+
+impl ShiftPattern {
+    /// Analyses the union pattern of K, C, M and the diagonal.
+    pub fn new(m: &Sparse, c: &Sparse, k: &Sparse) -> Result<Self, EigenError> {
+        let n = m.nrows();
+        let mut t = triplets(k, 1.0);
+        t.extend(triplets(c, 1.0));
+        t.extend(triplets(m, 1.0));
+        t.extend((0..n).map(|i| Triplet::new(i, i, 0.0)));
+        let q = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t)
+            .map_err(|_| EigenError::NoConvergence)?;
+        let symbolic = SymbolicLu::try_new(q.symbolic()).map_err(|_| EigenError::Singular)?;
+        Ok(Self {
+            symbolic,
+            col_ptr: q.col_ptr().to_vec(),
+            row_idx: q.row_idx().to_vec(),
+        })
+    }
+
+    /// Whether every entry of `a` lies in the pattern.
+    pub fn covers(&self, a: &Sparse) -> bool {
+        let n = self.col_ptr.len() - 1;
+        if a.nrows() != n || a.ncols() != n {
+            return false;
+        }
+        let (cp, ri) = (a.col_ptr(), a.row_idx());
+        (0..n).all(|j| {
+            let col = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
+            ri[cp[j]..cp[j + 1]]
+                .iter()
+                .all(|r| col.binary_search(r).is_ok())
+        })
+    }
+
+    /// Σ wᵢ·Aᵢ on this pattern, or `None` when some Aᵢ has an entry outside it.
+    fn combine<T>(&self, parts: &[(&Sparse, T)]) -> Option<SparseColMat<usize, T>>
+    where
+        T: Copy + Default + std::ops::AddAssign + std::ops::Mul<f64, Output = T>,
+    {
+        let n = self.col_ptr.len() - 1;
+        let mut val = vec![T::default(); self.row_idx.len()];
+        for (a, w) in parts {
+            if a.nrows() != n || a.ncols() != n {
+                return None;
+            }
+            let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+            for j in 0..n {
+                let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
+                let mut q = lo;
+                for p in cp[j]..cp[j + 1] {
+                    // Both columns are sorted by row: a merge walk.
+                    while q < hi && self.row_idx[q] < ri[p] {
+                        q += 1;
+                    }
+                    if q == hi || self.row_idx[q] != ri[p] {
+                        return None;
+                    }
+                    val[q] += *w * v[p];
+                }
+            }
+        }
+        let sym = faer::sparse::SymbolicSparseColMat::new_checked(
+            n,
+            n,
+            self.col_ptr.clone(),
+            None,
+            self.row_idx.clone(),
+        );
+        Some(SparseColMat::new(sym, val))
+    }
+
+    /// The LU factors of Σ wᵢ·Aᵢ.
+    fn factor<T>(&self, parts: &[(&Sparse, T)]) -> Result<Lu<usize, T>, EigenError>
+    where
+        T: faer::traits::ComplexField
+            + Copy
+            + Default
+            + std::ops::AddAssign
+            + std::ops::Mul<f64, Output = T>,
+    {
+        let q = self.combine(parts).ok_or(EigenError::NoConvergence)?;
+        Lu::try_new_with_symbolic(self.symbolic.clone(), q.as_ref())
+            .map_err(|_| EigenError::Singular)
     }
 }
 
 struct Operator<'a> {
     m: &'a Sparse,
     c: &'a Sparse,
-    lu: faer::sparse::linalg::solvers::Lu<usize, f64>,
+    lu: Lu<usize, f64>,
     n: usize,
     shift: f64,
     c_scale: f64,
+    rhs: Mat<f64>,
 }
 
 impl Operator<'_> {
-    fn solve(&self, rhs: &[c64], transpose: bool) -> Vec<c64> {
-        let n = self.n;
-        let mut b = Mat::<f64>::from_fn(n, 2, |i, j| if j == 0 { rhs[i].re } else { rhs[i].im });
-        if transpose {
-            self.lu
-                .solve_transpose_in_place_with_conj(Conj::No, b.as_mut());
-        } else {
-            self.lu.solve_in_place_with_conj(Conj::No, b.as_mut());
-        }
-        (0..n).map(|i| c64::new(b[(i, 0)], b[(i, 1)])).collect()
-    }
-
-    /// y = T x (or T' x for the adjoint).
-    fn apply(&self, x: &[c64], adjoint: bool) -> Vec<c64> {
+    /// y = T x, x and y of length 2n.
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) {
         let n = self.n;
         let s = self.shift;
         let (x1, x2) = x.split_at(n);
-        let zero = c64::new(0.0, 0.0);
-        if !adjoint {
-            let mut rhs = vec![zero; n];
-            spmv(self.m, x2, false, &mut rhs, -1.0);
-            spmv(self.c, x1, false, &mut rhs, -self.c_scale);
-            spmv(self.m, x1, false, &mut rhs, -s);
-            let y1 = self.solve(&rhs, false);
-            let mut y = y1.clone();
-            y.extend(x1.iter().zip(&y1).map(|(a, b)| *a + *b * s));
-            y
-        } else {
-            let mut rhs: Vec<c64> = x1.iter().map(|v| -*v).collect();
-            spmv(self.m, x2, true, &mut rhs, -s);
-            let y2 = self.solve(&rhs, true);
-            let mut y1 = vec![zero; n];
-            spmv(self.m, x2, true, &mut y1, 1.0);
-            spmv(self.c, &y2, true, &mut y1, self.c_scale);
-            spmv(self.m, &y2, true, &mut y1, s);
-            y1.extend(y2);
-            y1
+        let (y1, y2) = y.split_at_mut(n);
+        let mut rhs = self.rhs.col_mut(0);
+        rhs.fill(0.0);
+        let r = rhs
+            .try_as_col_major_mut()
+            .expect("contiguous")
+            .as_slice_mut();
+        spmv(self.m, x2, false, r, -1.0);
+        spmv(self.c, x1, false, r, -self.c_scale);
+        spmv(self.m, x1, false, r, -s);
+        self.lu
+            .solve_in_place_with_conj(Conj::No, self.rhs.as_mut());
+        let r = self
+            .rhs
+            .col(0)
+            .try_as_col_major()
+            .expect("contiguous")
+            .as_slice();
+        y1.copy_from_slice(r);
+        for i in 0..n {
+            y2[i] = x1[i] + s * r[i];
         }
     }
 }
 
-fn dot(a: &[c64], b: &[c64]) -> c64 {
-    a.iter()
-        .zip(b)
-        .fold(c64::new(0.0, 0.0), |s, (x, y)| s + x.conj() * y)
+/// A block Arnoldi process T V[:, ..k] = V[:, ..nv] H[..nv, ..k]: the basis grows by applying
+/// T to its columns in order, so `b` start vectors give a block Krylov space of block size b
+/// (an isotropic rotor has every eigenvalue twice, and a single-vector Krylov space holds only
+/// one vector of each eigenspace).
+struct Arnoldi {
+    v: Mat<f64>,
+    h: Mat<f64>,
+    nv: usize,
+    k: usize,
 }
 
-/// Ritz pairs (θ, vector, residual ‖Tx − θx‖) of T on a block Krylov space of dimension up to
-/// `m` grown from `starts`. A block (rather than a single vector) is needed because an isotropic
-/// rotor has every eigenvalue twice, and a single-vector Krylov space holds only one vector of
-/// each eigenspace.
-fn block_krylov(
-    op: &Operator,
-    starts: &[Vec<c64>],
-    m: usize,
-    adjoint: bool,
-    keep: usize,
-) -> Vec<(c64, Vec<c64>, f64)> {
-    let len = starts[0].len();
-    let cap = m + starts.len();
-    // Basis V and images W = T·V as matrix columns, so projections run as matrix products.
-    let mut v = Mat::<c64>::zeros(len, cap);
-    let mut w = Mat::<c64>::zeros(len, m);
-    let mut nv = 0;
-    let orth = |v: &Mat<c64>, nv: usize, x: &mut Mat<c64>| -> f64 {
-        let before = x.norm_l2();
+/// Classical Gram–Schmidt, twice, against the first `nv` columns of `v`; the coefficients are
+/// added to `coef`. Returns ‖w‖ after orthogonalisation.
+fn orthogonalise(v: &Mat<f64>, nv: usize, w: &mut Col<f64>, coef: &mut Col<f64>) -> f64 {
+    if nv > 0 {
+        let basis = v.subcols(0, nv);
+        let mut norm = w.norm_l2();
+        // Twice is enough (Kahan–Parlett); the second pass only when the first cancelled much
+        // of the vector (the DGKS criterion).
         for _ in 0..2 {
-            let basis = v.subcols(0, nv);
-            let h = basis.adjoint() * &*x;
-            *x -= basis * h;
+            let h = basis.transpose() * &*w;
+            *w -= basis * &h;
+            let mut c = coef.subrows_mut(0, nv);
+            c += &h;
+            let after = w.norm_l2();
+            if after > 0.7 * norm {
+                return after;
+            }
+            norm = after;
         }
-        let after = x.norm_l2();
-        if after > 1e-10 * before.max(1e-300) {
-            after
-        } else {
-            0.0
-        }
-    };
-    for st in starts {
-        let mut x = Mat::<c64>::from_fn(len, 1, |i, _| st[i]);
-        let nx = orth(&v, nv, &mut x);
-        if nx > 0.0 {
-            v.col_mut(nv)
-                .copy_from(x.col(0) * faer::Scale(c64::new(1.0 / nx, 0.0)));
-            nv += 1;
-        }
+        return norm;
     }
-    let mut p = 0;
-    while p < nv && p < m {
-        let col: Vec<c64> = v.col(p).iter().copied().collect();
-        let tv = op.apply(&col, adjoint);
-        let mut x = Mat::<c64>::from_fn(len, 1, |i, _| tv[i]);
-        w.col_mut(p).copy_from(x.col(0));
-        if nv < cap {
-            let nx = orth(&v, nv, &mut x);
-            if nx > 0.0 {
-                v.col_mut(nv)
-                    .copy_from(x.col(0) * faer::Scale(c64::new(1.0 / nx, 0.0)));
-                nv += 1;
+    w.norm_l2()
+}
+
+impl Arnoldi {
+    fn new(len: usize, cap: usize, starts: &[Col<f64>]) -> Self {
+        let cap = cap.min(len);
+        let mut a = Self {
+            v: Mat::zeros(len, cap),
+            h: Mat::zeros(cap, cap),
+            nv: 0,
+            k: 0,
+        };
+        let mut scratch = Col::zeros(cap);
+        for st in starts {
+            if a.nv == cap {
+                break;
+            }
+            let mut w = st.clone();
+            let before = w.norm_l2();
+            let after = orthogonalise(&a.v, a.nv, &mut w, &mut scratch);
+            if after > 1e-8 * before && after > 0.0 {
+                a.v.col_mut(a.nv).copy_from(&w * faer::Scale(1.0 / after));
+                a.nv += 1;
             }
         }
-        p += 1;
+        a
     }
-    let (vp, wp) = (v.subcols(0, p), w.subcols(0, p));
-    let h = vp.adjoint() * wp;
-    let Ok(eig) = h.eigen() else {
-        return Vec::new();
-    };
-    let (s, u) = (eig.S(), eig.U());
-    // Only the Ritz pairs nearest the shift (largest |θ|) are assembled.
-    let mut order: Vec<usize> = (0..p).collect();
-    order.sort_by(|&a, &b| s[b].norm().total_cmp(&s[a].norm()));
-    order.truncate(keep.min(p));
-    let uk = Mat::<c64>::from_fn(p, order.len(), |r, c| u[(r, order[c])]);
-    let x = vp * &uk;
-    let tx = wp * &uk;
-    order
-        .iter()
-        .enumerate()
-        .map(|(c, &k)| {
-            let theta = s[k];
-            let xn = x.col(c).norm_l2();
-            let r = (tx.col(c) - x.col(c) * faer::Scale(theta)).norm_l2() / xn.max(1e-300);
-            (theta, x.col(c).iter().map(|z| *z / xn).collect(), r)
+
+    /// Applies T to columns until `upto` of them have been applied (or the space is exhausted).
+    fn grow(&mut self, op: &mut Operator, upto: usize) {
+        let len = self.v.nrows();
+        let cap = self.v.ncols();
+        let mut w = Col::<f64>::zeros(len);
+        let mut coef = Col::<f64>::zeros(cap);
+        while self.k < upto.min(cap) && self.k < self.nv {
+            {
+                let x = self
+                    .v
+                    .col(self.k)
+                    .try_as_col_major()
+                    .expect("contiguous")
+                    .as_slice();
+                let y = w.try_as_col_major_mut().expect("contiguous").as_slice_mut();
+                op.apply(x, y);
+            }
+            let before = w.norm_l2();
+            coef.fill(0.0);
+            let after = orthogonalise(&self.v, self.nv, &mut w, &mut coef);
+            let j = self.k;
+            for i in 0..self.nv {
+                self.h[(i, j)] = coef[i];
+            }
+            if self.nv < cap && after > 1e-12 * before && after > 0.0 {
+                let nv = self.nv;
+                self.v.col_mut(nv).copy_from(&w * faer::Scale(1.0 / after));
+                self.h[(nv, j)] = after;
+                self.nv += 1;
+            }
+            self.k += 1;
+        }
+    }
+
+    /// Ritz pairs (θ, y, residual) of the applied part, y of length k with ‖y‖ = 1; the
+    /// residual ‖T x − θ x‖ of x = V y follows from the Arnoldi relation.
+    fn ritz(&self) -> Vec<(c64, Vec<c64>, f64)> {
+        let k = self.k;
+        if k == 0 {
+            return Vec::new();
+        }
+        let hk = self.h.submatrix(0, 0, k, k).to_owned();
+        let Ok(eig) = hk.eigen() else {
+            return Vec::new();
+        };
+        let (s, u) = (eig.S(), eig.U());
+        let theta: Vec<c64> = (0..k).map(|c| s[c]).collect();
+        let mut ys: Vec<Vec<c64>> = (0..k)
+            .map(|c| {
+                let y: Vec<c64> = u.col(c).iter().copied().collect();
+                let ny = y
+                    .iter()
+                    .map(|z| z.norm_sqr())
+                    .sum::<f64>()
+                    .sqrt()
+                    .max(1e-300);
+                y.iter().map(|z| *z / ny).collect()
+            })
+            .collect();
+        // Repeated Ritz values (an isotropic rotor at rest): the eigenvectors QR returns for
+        // them need not span the eigenspace. Block inverse iteration on H_k − θI replaces them
+        // with an orthonormal basis of it.
+        let mut in_cluster = vec![false; k];
+        for c in 0..k {
+            if in_cluster[c] {
+                continue;
+            }
+            let group: Vec<usize> = (c..k)
+                .filter(|&d| {
+                    !in_cluster[d] && (theta[d] - theta[c]).norm() <= 1e-10 * theta[c].norm()
+                })
+                .collect();
+            if group.len() < 2 {
+                continue;
+            }
+            for &d in &group {
+                in_cluster[d] = true;
+            }
+            let t = theta[c] * (1.0 + 1e-13);
+            let shifted = Mat::<c64>::from_fn(k, k, |i, j| {
+                c64::new(hk[(i, j)], 0.0) - if i == j { t } else { c64::new(0.0, 0.0) }
+            });
+            let lu = shifted.partial_piv_lu();
+            let mut y = Mat::<c64>::from_fn(k, group.len(), |i, j| {
+                c64::new(
+                    (0.3 + (i * (j + 2)) as f64).sin(),
+                    (1.1 + (i + 5 * j) as f64).cos(),
+                )
+            });
+            for _ in 0..2 {
+                lu.solve_in_place_with_conj(Conj::No, y.as_mut());
+                for j in 0..group.len() {
+                    for _ in 0..2 {
+                        for p in 0..j {
+                            let h = y.col(p).adjoint() * y.col(j);
+                            let yj = y.col(j) - y.col(p) * faer::Scale(h);
+                            y.col_mut(j).copy_from(yj);
+                        }
+                    }
+                    let ny = y.col(j).norm_l2().max(1e-300);
+                    let yj = y.col(j) * faer::Scale(c64::new(1.0 / ny, 0.0));
+                    y.col_mut(j).copy_from(yj);
+                }
+            }
+            for (j, &d) in group.iter().enumerate() {
+                ys[d] = y.col(j).iter().copied().collect();
+            }
+        }
+        ys.into_iter()
+            .enumerate()
+            .map(|(c, y)| {
+                // ‖Tx − θx‖² = ‖H_k y − θy‖² + ‖H_tail y‖²; the first term is rounding for a
+                // lone eigenvalue, and measures the cluster's width, not convergence, in a
+                // cluster (where only the second counts).
+                let mut r2 = 0.0;
+                let from = if in_cluster[c] { k } else { 0 };
+                for i in from..self.nv {
+                    let mut acc = if i < k {
+                        -theta[c] * y[i]
+                    } else {
+                        c64::new(0.0, 0.0)
+                    };
+                    for (j, yj) in y.iter().enumerate() {
+                        acc += *yj * self.h[(i, j)];
+                    }
+                    r2 += acc.norm_sqr();
+                }
+                (theta[c], y, r2.sqrt())
+            })
+            .collect()
+    }
+
+    /// x = V[:, ..k] y.
+    fn vector(&self, y: &[c64]) -> Vec<c64> {
+        let len = self.v.nrows();
+        let mut re = vec![0.0; len];
+        let mut im = vec![0.0; len];
+        for (j, yj) in y.iter().enumerate() {
+            let col = self
+                .v
+                .col(j)
+                .try_as_col_major()
+                .expect("contiguous")
+                .as_slice();
+            for i in 0..len {
+                re[i] += col[i] * yj.re;
+                im[i] += col[i] * yj.im;
+            }
+        }
+        re.into_iter()
+            .zip(im)
+            .map(|(a, b)| c64::new(a, b))
+            .collect()
+    }
+}
+
+/// Eigenvalue candidates from Ritz pairs: λ̂ = σ + 1/θ, upper half plane, finite, not rigid.
+struct Cand {
+    lambda: c64,
+    y: Vec<c64>,
+    resid: f64,
+    theta: f64,
+}
+
+fn candidates(ritz: Vec<(c64, Vec<c64>, f64)>, s: f64) -> Vec<Cand> {
+    let rigid = 1e-6;
+    let mut c: Vec<Cand> = ritz
+        .into_iter()
+        .filter(|(t, _, _)| t.norm() > 0.0)
+        .map(|(t, y, r)| Cand {
+            lambda: c64::new(s, 0.0) + c64::new(1.0, 0.0) / t,
+            y,
+            resid: r,
+            theta: t.norm(),
+        })
+        .filter(|c| c.lambda.im >= -1e-9 * c.lambda.norm() && c.lambda.norm() > rigid)
+        .collect();
+    c.sort_by(|a, b| b.theta.total_cmp(&a.theta));
+    c
+}
+
+fn start_block(len: usize, count: usize, warm: Option<&[Vec<c64>]>) -> Vec<Col<f64>> {
+    // Fixed pseudo-random vectors (deterministic results) plus, for a warm start, the real and
+    // imaginary parts of the previous speed's vectors folded into the same block.
+    (0..count)
+        .map(|b| {
+            let mut v = Col::from_fn(len, |i| {
+                (1.0 + i as f64 * (0.618 + b as f64)).sin()
+                    + (0.3 + i as f64 * (1.7 + b as f64)).cos()
+            });
+            if let Some(w) = warm {
+                let norm = v.norm_l2();
+                let mut acc = Col::<f64>::zeros(len);
+                for (j, x) in w.iter().enumerate() {
+                    let (a, c) = (
+                        (1.3 + (j + b) as f64).sin(),
+                        (0.7 * (j + 2 * b) as f64).cos(),
+                    );
+                    let nx = x
+                        .iter()
+                        .map(|z| z.norm_sqr())
+                        .sum::<f64>()
+                        .sqrt()
+                        .max(1e-300);
+                    for i in 0..len {
+                        acc[i] += (a * x[i].re + c * x[i].im) / nx;
+                    }
+                }
+                let na = acc.norm_l2();
+                if na > 0.0 {
+                    v = &v * faer::Scale(1e-3 / norm) + &acc * faer::Scale(1.0 / na);
+                }
+            }
+            v
         })
         .collect()
 }
 
+/// Warm start for [`sparse_eigenpairs`]: the right eigenvectors of a nearby problem (the
+/// previous speed of a sweep) and the Krylov dimension that converged there.
+#[derive(Debug, Clone, Default)]
+pub struct WarmStart {
+    /// Right state vectors.
+    pub right: Vec<Vec<c64>>,
+    /// Krylov dimension at which the process converged.
+    pub dim: usize,
+}
+
+/// Grows `kr` until `done` accepts its Ritz candidates (checked first at `first`, then every
+/// few steps) or the space is exhausted; returns the last candidates and whether they were
+/// accepted.
+fn converge(
+    kr: &mut Arnoldi,
+    op: &mut Operator,
+    first: usize,
+    shift: f64,
+    done: &mut dyn FnMut(&[Cand]) -> bool,
+) -> (Vec<Cand>, bool) {
+    let cap = kr.v.ncols();
+    let mut dim = first.min(cap);
+    loop {
+        kr.grow(op, dim);
+        let cands = candidates(kr.ritz(), shift);
+        if done(&cands) {
+            return (cands, true);
+        }
+        if kr.k >= kr.nv || kr.k >= cap {
+            return (cands, false);
+        }
+        // Each check costs a dense eigendecomposition of the projected matrix: not too often.
+        dim = (dim + (dim / 4).max(8)).min(cap);
+    }
+}
+
 /// The `nev` modes nearest the shift (Im λ ≥ 0), with left eigenvectors, biorthonormalised.
-/// `start`, if given, seeds the Krylov space (e.g. the previous speed's right vectors).
+/// `pattern` (from [`ShiftPattern::new`] on the same structure) skips the symbolic analysis;
+/// `start` seeds the Krylov spaces (e.g. with the previous speed's vectors) and is updated
+/// with this solve's vectors and dimensions.
 pub fn sparse_eigenpairs(
     m: &Sparse,
     c: &Sparse,
     k: &Sparse,
     scale: f64,
     opts: &SparseOptions,
-    start: Option<&[Vec<c64>]>,
+    pattern: Option<&ShiftPattern>,
+    start: Option<&mut WarmStart>,
 ) -> Result<Vec<StatePair>, EigenError> {
     let n = m.nrows();
     let s = opts.shift;
     let (ks, cs) = (1.0 / (scale * scale), 1.0 / scale);
-    let mut q = triplets(k, ks);
-    q.extend(triplets(c, s * cs));
-    q.extend(triplets(m, s * s));
-    let q: Vec<Triplet<usize, usize, f64>> = q;
-    let qm =
-        SparseColMat::try_new_from_triplets(n, n, &q).map_err(|_| EigenError::NoConvergence)?;
-    let lu = qm.sp_lu().map_err(|_| EigenError::Singular)?;
-    let op = Operator {
+    let own;
+    let pattern = match pattern.filter(|p| [m, c, k].iter().all(|a| p.covers(a))) {
+        Some(p) => p,
+        None => {
+            own = ShiftPattern::new(m, c, k)?;
+            &own
+        }
+    };
+    let lu = pattern.factor(&[(k, ks), (c, s * cs), (m, s * s)])?;
+    let mut op = Operator {
         m,
         c,
         lu,
         n,
         shift: s,
         c_scale: cs,
+        rhs: Mat::zeros(n, 1),
     };
-    let rigid = 1e-6;
-    let mut dim = (4 * opts.nev + 20).min(2 * n);
-    // Two fixed pseudo-random start vectors (deterministic results), plus any warm start.
-    let seed = |adjoint: bool| -> Vec<Vec<c64>> {
-        let mut block: Vec<Vec<c64>> = (0..2)
-            .map(|b| {
-                (0..2 * n)
-                    .map(|i| {
-                        c64::new(
-                            (1.0 + i as f64 * (0.618 + b as f64)).sin(),
-                            (0.3 + i as f64 * (1.7 + b as f64)).cos(),
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
-        if let (Some(st), false) = (start, adjoint) {
-            block.extend(st.iter().cloned());
-        }
-        block
-    };
-    loop {
-        let ritz = block_krylov(&op, &seed(false), dim, false, 2 * opts.nev + 16);
-        // Candidates: finite λ̂ = σ + 1/θ in the upper half plane, not rigid-body.
-        let mut cands: Vec<(c64, Vec<c64>, f64, f64)> = ritz
-            .into_iter()
-            .filter(|(t, _, _)| t.norm() > 0.0)
-            .map(|(t, x, r)| (c64::new(s, 0.0) + c64::new(1.0, 0.0) / t, x, r, t.norm()))
-            .filter(|(l, _, _, _)| l.im >= -1e-9 * l.norm() && l.norm() > rigid)
-            .collect();
-        cands.sort_by(|a, b| b.3.total_cmp(&a.3));
-        let enough =
-            cands.len() >= opts.nev && cands[..opts.nev].iter().all(|c| c.2 <= opts.tol * c.3);
-        if enough || dim >= 2 * n {
-            let wanted: Vec<(c64, Vec<c64>)> = cands
-                .into_iter()
-                .take(opts.nev)
-                .map(|c| (c.0, c.1))
-                .collect();
-            if !enough && wanted.len() < opts.nev.min(n) {
-                return Err(EigenError::NoConvergence);
-            }
-            // Left vectors from the adjoint operator, matched by eigenvalue.
-            let adj = block_krylov(&op, &seed(true), dim, true, 2 * opts.nev + 16);
-            let adj: Vec<(c64, Vec<c64>)> = adj
-                .into_iter()
-                .filter(|(t, _, _)| t.norm() > 0.0)
-                .map(|(t, x, _)| (c64::new(s, 0.0) + c64::new(1.0, 0.0) / t, x))
-                .collect();
-            let mut used = vec![false; adj.len()];
-            let mut pairs = Vec::with_capacity(wanted.len());
-            for (lam, right) in wanted {
-                let best = (0..adj.len())
-                    .filter(|&i| !used[i])
-                    .min_by(|&a, &b| (adj[a].0 - lam).norm().total_cmp(&(adj[b].0 - lam).norm()));
-                let left = match best {
-                    Some(i) => {
-                        used[i] = true;
-                        adj[i].1.iter().map(|z| z.conj()).collect()
-                    }
-                    None => right.clone(),
-                };
-                pairs.push(StatePair {
-                    lambda: lam * scale,
-                    right,
-                    left,
-                });
-            }
-            let bprod = |psi: &[c64], phi: &[c64]| -> c64 {
-                let mut bphi: Vec<c64> = phi[..n].to_vec();
-                let mut tail = vec![c64::new(0.0, 0.0); n];
-                spmv(m, &phi[n..], false, &mut tail, 1.0);
-                bphi.extend(tail);
-                dot(psi, &bphi)
-            };
-            biorthonormalise_with(scale, &bprod, &mut pairs);
-            return Ok(pairs);
-        }
-        dim = (dim + dim / 2 + 10).min(2 * n);
+    let len = 2 * n;
+    let nev = opts.nev.min(n);
+    let cap = (8 * nev + 64).min(len);
+    let warm = start
+        .as_deref()
+        .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
+    let first = warm.map_or(2 * nev + 8, |w| w.dim.saturating_sub(6).max(nev + 4));
+    // An isotropic rotor has every eigenvalue twice: a block of two start vectors.
+    let block = 2;
+    let starts = start_block(len, block, warm.map(|w| &w.right[..]));
+    let mut right = Arnoldi::new(len, cap, &starts);
+    let tol = opts.tol;
+    let (cands, ok) = converge(&mut right, &mut op, first, s, &mut |c: &[Cand]| {
+        c.len() >= nev && c[..nev].iter().all(|c| c.resid <= tol * c.theta)
+    });
+    // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
+    // fewer than `nev` when M is singular and the problem small.
+    let exhausted = right.k >= right.nv || right.k >= len;
+    if !ok && !exhausted {
+        return Err(EigenError::NoConvergence);
     }
+    let wanted: Vec<Cand> = cands.into_iter().take(nev).collect();
+    let lambdas: Vec<c64> = wanted.iter().map(|w| w.lambda).collect();
+    let lefts = left_vectors(m, c, k, [ks, cs], &lambdas, pattern)?;
+    let mut pairs: Vec<StatePair> = wanted
+        .iter()
+        .zip(lefts)
+        .map(|(w, left)| StatePair {
+            lambda: w.lambda * scale,
+            right: right.vector(&w.y),
+            left,
+        })
+        .collect();
+    let bprod = |psi: &[c64], phi: &[c64]| -> c64 {
+        let mut acc = c64::new(0.0, 0.0);
+        for i in 0..n {
+            acc += psi[i].conj() * phi[i];
+        }
+        let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
+        for j in 0..n {
+            for p in cp[j]..cp[j + 1] {
+                acc += psi[n + ri[p]].conj() * phi[n + j] * v[p];
+            }
+        }
+        acc
+    };
+    biorthonormalise_with(scale, &bprod, &mut pairs);
+    if let Some(w) = start {
+        w.right = pairs.iter().map(|p| p.right.clone()).collect();
+        w.dim = right.k;
+    }
+    Ok(pairs)
+}
+
+/// Complex y += s·A x (or s·Aᵀ x) for a real A.
+fn spmv_c(a: &Sparse, x: &[c64], transpose: bool, out: &mut [c64], s: c64) {
+    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            if transpose {
+                out[j] += s * x[ri[p]] * v[p];
+            } else {
+                out[ri[p]] += s * x[j] * v[p];
+            }
+        }
+    }
+}
+
+/// Left state vectors ψ for eigenvalues `lambdas` (scaled, converged) of the pencil: inverse
+/// iteration on Q(λ̂)ᵀ, one factorisation per distinct eigenvalue. Members of a cluster of
+/// equal eigenvalues get different start vectors, so that together they span its left space
+/// (biorthonormalisation then pairs them with the right vectors).
+fn left_vectors(
+    m: &Sparse,
+    c: &Sparse,
+    k: &Sparse,
+    [ks, cs]: [f64; 2],
+    lambdas: &[c64],
+    pattern: &ShiftPattern,
+) -> Result<Vec<Vec<c64>>, EigenError> {
+    let n = m.nrows();
+    let one = c64::new(1.0, 0.0);
+    let mut out: Vec<Vec<c64>> = Vec::with_capacity(lambdas.len());
+    let mut start = 0;
+    while start < lambdas.len() {
+        let lam = lambdas[start];
+        let mut end = start + 1;
+        while end < lambdas.len() && (lambdas[end] - lam).norm() <= 1e-8 * lam.norm() {
+            end += 1;
+        }
+        let f = pattern.factor(&[(k, one * ks), (c, lam * cs), (m, lam * lam)])?;
+        // Block inverse iteration: the columns are kept orthonormal, so that a cluster's
+        // vectors span its whole left space instead of all leaning towards the direction
+        // whose eigenvalue happens to lie nearest λ̂.
+        let mut z = Mat::<c64>::from_fn(n, end - start, |i, j| {
+            c64::new(
+                (0.37 + (i + 7 * (start + j)) as f64 * 0.618).sin(),
+                (0.11 + (i + 3 * (start + j)) as f64 * 1.3).cos(),
+            )
+        });
+        for _ in 0..2 {
+            f.solve_transpose_in_place_with_conj(Conj::No, z.as_mut());
+            for j in 0..z.ncols() {
+                for _ in 0..2 {
+                    for p in 0..j {
+                        let h = z.col(p).adjoint() * z.col(j);
+                        let zj = z.col(j) - z.col(p) * faer::Scale(h);
+                        z.col_mut(j).copy_from(zj);
+                    }
+                }
+                let nz = z.col(j).norm_l2();
+                if !(nz.is_finite() && nz > 0.0) {
+                    return Err(EigenError::NoConvergence);
+                }
+                let zj = z.col(j) * faer::Scale(c64::new(1.0 / nz, 0.0));
+                z.col_mut(j).copy_from(zj);
+            }
+        }
+        for (j, &lj) in lambdas[start..end].iter().enumerate() {
+            let z2: Vec<c64> = z.col(j).iter().copied().collect();
+            let mut z1 = vec![c64::new(0.0, 0.0); n];
+            spmv_c(m, &z2, true, &mut z1, lj);
+            spmv_c(c, &z2, true, &mut z1, one * cs);
+            z1.extend(z2);
+            out.push(z1.into_iter().map(|v| v.conj()).collect());
+        }
+        start = end;
+    }
+    Ok(out)
 }
