@@ -236,16 +236,7 @@ fn bad_sweep_input_is_rejected() {
 #[test]
 fn critical_speeds_agree_with_campbell_crossings_on_every_shipped_model() {
     let top = 6000.0 * RPM;
-    let mut names: Vec<String> = std::fs::read_dir(root().join("assets/models"))
-        .unwrap()
-        .filter_map(|e| {
-            e.ok()?
-                .path()
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-        })
-        .collect();
-    names.sort();
+    let names = shipped_models();
     let mut compared = 0;
     for name in names {
         let (_, model, system) = load(&name);
@@ -405,4 +396,126 @@ fn rotor_in_casing_at_reduced_size() {
             .count()
             >= 8
     );
+}
+
+/// The sparse synchronous solver (real form of the complex problem, block by block) finds the
+/// same lowest critical speeds and damping as the dense reference, on every shipped model and
+/// on the benchmark compressor rotor, for orders 1 and 2.
+#[test]
+fn sparse_critical_speeds_agree_with_dense() {
+    use analysis::{CriticalOptions, Method, critical_speeds_with};
+    let mut cases: Vec<(
+        String,
+        whirl_solver::model::FeModel,
+        whirl_solver::assembly::System,
+    )> = shipped_models()
+        .into_iter()
+        .map(|n| {
+            let (_, m, s) = load(&n);
+            (n, m, s)
+        })
+        .collect();
+    let (m, s) = from_doc(&whirl_solver::bench::compressor());
+    cases.push(("compressor".into(), m, s));
+    for (name, model, system) in &cases {
+        for order in [1.0, 2.0] {
+            let count = 6;
+            let dense = critical_speeds_with(
+                model,
+                system,
+                &[order],
+                &CriticalOptions {
+                    method: Some(Method::Dense),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let sparse = critical_speeds_with(
+                model,
+                system,
+                &[order],
+                &CriticalOptions {
+                    method: Some(Method::Sparse),
+                    count,
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(
+                sparse.len(),
+                count.min(dense.len()),
+                "{name} {order}X: {sparse:?} vs {dense:?}"
+            );
+            for (s, d) in sparse.iter().zip(&dense) {
+                assert!(
+                    rel(s.speed, d.speed) < 1e-9,
+                    "{name} {order}X: sparse {} vs dense {} rad/s",
+                    s.speed,
+                    d.speed
+                );
+                assert!(
+                    (s.zeta - d.zeta).abs() < 1e-9,
+                    "{name} {order}X: ζ {} vs {}",
+                    s.zeta,
+                    d.zeta
+                );
+            }
+        }
+    }
+}
+
+/// A rotor whose right bearing pedestal is tuned near its conical mode
+/// (`assets/models/pedestal_veering.toml`): the forward conical curve rises into the pedestal's
+/// sway mode and the two veer — their frequencies keep a gap while their shapes trade places.
+/// The tracker reports the veering and keeps each curve with its shape: the conical curve goes
+/// on rising past the pedestal frequency and the pedestal curve stays there, where following
+/// the eigenvector from step to step (or the frequency order) would bend each curve onto the
+/// other's path.
+#[test]
+fn veering_pair_is_reported_and_keeps_its_shape() {
+    let (_, model, system) = load("pedestal_veering");
+    // Pedestal sway with the rotor held still: √((k_spring + k_bearing) / m_housing).
+    let wp = ((2e9f64 + 1e8) / 500.0).sqrt();
+    let opts = CampbellOptions {
+        modes: 8,
+        ..Default::default()
+    };
+    let c = campbell(&model, &system, &speeds(12000.0, 61), &opts).unwrap();
+    let last = |cu: &analysis::Curve| cu.points.last().unwrap().wd;
+    let pedestal = c
+        .curves
+        .iter()
+        .find(|cu| rel(cu.points[0].wd, wp) < 0.05 && rel(last(cu), wp) < 0.05)
+        .expect("a curve stays at the pedestal frequency");
+    let conical = c
+        .curves
+        .iter()
+        .find(|cu| cu.points[0].wd < 0.8 * wp && last(cu) > 1.2 * wp)
+        .expect("a curve rises through the pedestal frequency");
+    assert_eq!(conical.points.len(), c.speeds.len());
+    assert!(conical.points[1..].iter().all(|p| p.whirl == Whirl::Fw));
+    for w in conical.points.windows(2) {
+        assert!(w[1].wd >= w[0].wd, "the conical curve rises: {w:?}");
+    }
+    let names =
+        |e: &&analysis::Event| e.curves.contains(&conical.id) && e.curves.contains(&pedestal.id);
+    assert!(
+        c.events
+            .iter()
+            .filter(names)
+            .any(|e| e.kind == EventKind::Veering),
+        "{:?}",
+        c.events
+    );
+    assert!(
+        !c.events
+            .iter()
+            .filter(names)
+            .any(|e| e.kind == EventKind::Switched)
+    );
+    // A veering, not a crossing: at no speed do the two frequencies meet.
+    for p in &conical.points {
+        let q = pedestal.points.iter().find(|q| q.speed == p.speed).unwrap();
+        assert!((p.wd - q.wd).abs() > 0.01 * wp, "{p:?} vs {q:?}");
+    }
 }

@@ -80,3 +80,17 @@ pub fn floats(v: &toml::Value) -> Vec<f64> {
         })
         .collect()
 }
+
+/// The names of the models in assets/models, sorted.
+pub fn shipped_models() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("assets/models"))
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            (p.extension()? == "toml")
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    names
+}

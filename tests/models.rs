@@ -8,22 +8,9 @@ use whirl_validation::*;
 
 const RPM: f64 = std::f64::consts::PI / 30.0;
 
-fn shipped() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(root().join("assets/models"))
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.ok()?.path();
-            (p.extension()? == "toml")
-                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
-        })
-        .collect();
-    names.sort();
-    names
-}
-
 #[test]
 fn every_shipped_model_solves_with_small_residuals() {
-    let names = shipped();
+    let names = shipped_models();
     assert!(names.len() >= 7, "{names:?}");
     for name in names {
         let (_, model, system) = load(&name);
@@ -157,7 +144,7 @@ fn model_format_complete_example_loads() {
 #[test]
 fn sparse_and_dense_agree_on_every_shipped_model() {
     use whirl_solver::analysis::{Method, ModeOptions, modes};
-    for name in shipped() {
+    for name in shipped_models() {
         let (_, model, system) = load(&name);
         for rpm in [0.0, 4000.0] {
             let dense = modes_at(&model, &system, rpm * RPM);

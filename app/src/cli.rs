@@ -59,6 +59,13 @@ enum Command {
         /// Highest speed reported, with a unit.
         #[arg(long, default_value = "30000rpm")]
         max: String,
+        /// Eigensolver: dense (every root; the reference), sparse (the lowest --modes per
+        /// order), or auto (sparse above 300 DOFs).
+        #[arg(long, default_value = "auto")]
+        method: String,
+        /// With the sparse solver: critical speeds per order.
+        #[arg(long, default_value = "12")]
+        modes: String,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -156,8 +163,10 @@ pub fn run() -> ExitCode {
             model,
             orders,
             max,
+            method,
+            modes,
             json,
-        } => critical(model.as_deref(), &orders, &max, json),
+        } => critical(model.as_deref(), &orders, &max, &method, &modes, json),
         Command::Campbell(args) => campbell(&args),
     };
     match result {
@@ -595,11 +604,38 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     Ok(out)
 }
 
-fn critical(path: Option<&Path>, orders: &str, max: &str, json: bool) -> Result<String, Failure> {
+fn critical(
+    path: Option<&Path>,
+    orders: &str,
+    max: &str,
+    method: &str,
+    modes: &str,
+    json: bool,
+) -> Result<String, Failure> {
     let orders = parse_orders(orders)?;
     let max = parse_speed(max).map_err(|e| user(format!("error: --max: {e}")))?;
+    let method = match method {
+        "auto" => None,
+        m => Some(
+            parse_method(m)
+                .map_err(|_| user(format!("error: --method '{m}': use auto, dense or sparse")))?,
+        ),
+    };
+    let count = match modes.parse::<usize>() {
+        Ok(n) if n > 0 => n,
+        _ => {
+            return Err(user(format!(
+                "error: --modes '{modes}' must be a positive whole number"
+            )));
+        }
+    };
     let (model, system) = load(path)?;
-    let cs = analysis::critical_speeds(&model, &system, &orders, max).map_err(solver)?;
+    let opts = analysis::CriticalOptions {
+        max_speed: max,
+        method,
+        count,
+    };
+    let cs = analysis::critical_speeds_with(&model, &system, &orders, &opts).map_err(solver)?;
     if json {
         let list: Vec<Value> = cs
             .iter()
@@ -723,8 +759,13 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
     ));
     eprintln!("bench: campbell_340dof_101x12 {t:.4} s");
 
+    let copts = analysis::CriticalOptions {
+        max_speed: 20000.0 * rpm,
+        method: Some(analysis::Method::Sparse),
+        count: 12,
+    };
     let t = time_median(runs, || {
-        analysis::critical_speeds(&model, &system, &[1.0], 20000.0 * rpm)
+        analysis::critical_speeds_with(&model, &system, &[1.0], &copts)
             .map(drop)
             .map_err(solver)
     })?;
@@ -732,7 +773,7 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         "critical_340dof_1x".into(),
         t,
         0.02,
-        "dense synchronous QZ".into(),
+        "sparse synchronous (real form), 12 roots".into(),
     ));
     eprintln!("bench: critical_340dof_1x {t:.4} s");
 

@@ -227,28 +227,33 @@ fn campbell_json_contract() {
 
 #[test]
 fn critical_and_ucs_json() {
-    let v = json(&[
-        "critical",
-        "assets/models/friswell_5_9_1.toml",
-        "--orders",
-        "1",
-        "--max",
-        "3000rpm",
-        "--json",
-    ]);
     // Below 3000 rpm (314.2 rad/s) the validation table's curves give exactly four 1X
     // crossings, each between its 0 and 4000 rpm frequencies: BW1 85.39–86.66, FW1 86.66–87.80,
-    // BW2 251.78–274.31, FW2 274.31–294.71 rad/s (the next pair starts at 716.79).
-    let list = v["critical_speeds"].as_array().unwrap();
-    assert_eq!(list.len(), 4, "{v}");
-    for (c, (lo, hi)) in list.iter().zip([
-        (85.39, 86.66),
-        (86.66, 87.80),
-        (251.78, 274.31),
-        (274.31, 294.71),
-    ]) {
-        let w = c["speed_rad_s"].as_f64().unwrap();
-        assert!(w > lo && w < hi, "{w} outside ({lo}, {hi})");
+    // BW2 251.78–274.31, FW2 274.31–294.71 rad/s (the next pair starts at 716.79). Both
+    // solvers find them.
+    for method in ["dense", "sparse"] {
+        let v = json(&[
+            "critical",
+            "assets/models/friswell_5_9_1.toml",
+            "--orders",
+            "1",
+            "--max",
+            "3000rpm",
+            "--method",
+            method,
+            "--json",
+        ]);
+        let list = v["critical_speeds"].as_array().unwrap();
+        assert_eq!(list.len(), 4, "{method}: {v}");
+        for (c, (lo, hi)) in list.iter().zip([
+            (85.39, 86.66),
+            (86.66, 87.80),
+            (251.78, 274.31),
+            (274.31, 294.71),
+        ]) {
+            let w = c["speed_rad_s"].as_f64().unwrap();
+            assert!(w > lo && w < hi, "{method}: {w} outside ({lo}, {hi})");
+        }
     }
     let v = json(&[
         "ucs",
@@ -275,6 +280,8 @@ fn sweep_argument_errors() {
         &["campbell", "--threshold", "0"],
         &["campbell", "--threshold", "1.5"],
         &["critical", "--orders", "two"],
+        &["critical", "--method", "qr"],
+        &["critical", "--modes", "0"],
         &["ucs", "--stiffness", "1e9:1e5:10"],
         &["ucs", "--stiffness", "0:1e5:10"],
         &["modes", "--method", "qr"],

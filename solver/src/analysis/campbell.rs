@@ -170,6 +170,19 @@ struct Step {
     curve: Vec<Option<usize>>,
 }
 
+impl Step {
+    /// Drops the eigenvectors and shapes, keeping what the curves are made of.
+    fn strip(&mut self) {
+        for md in &mut self.modes {
+            md.right = Vec::new();
+            md.left = Vec::new();
+            md.shape = Vec::new();
+            md.orbits = Vec::new();
+        }
+        self.m = Sparse::try_new_from_triplets(0, 0, &[]).expect("empty matrix");
+    }
+}
+
 /// ψᴴBφ with B = blockdiag(I, M).
 fn bprod(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
     let n = psi.len() / 2;
@@ -318,7 +331,71 @@ fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> V
             }
         }
     }
+    match_subspaces(&mut m, n, threshold);
     m
+}
+
+/// Unmatched modes whose shapes rotate inside a small common subspace from one step to the
+/// next (a pair of nearly equal frequency passing from linear to circular whirl as speed splits
+/// it, say): rows and columns left over by the one-to-one matching that overlap (N > 0.1) form
+/// groups; a group with as many rows as columns (at most four) whose rows each hold at least
+/// the threshold within it is matched inside the group.
+fn match_subspaces(m: &mut [Option<usize>], n: &[Vec<f64>], threshold: f64) {
+    let cols = n.first().map_or(0, Vec::len);
+    let mut col_used = vec![false; cols];
+    for j in m.iter().flatten() {
+        col_used[*j] = true;
+    }
+    let mut row_done: Vec<bool> = m.iter().map(Option::is_some).collect();
+    for start in 0..m.len() {
+        if row_done[start] {
+            continue;
+        }
+        // Grow the group: rows and columns linked by an overlap above 0.1.
+        let (mut rows, mut cs) = (vec![start], Vec::<usize>::new());
+        let mut grew = true;
+        while grew && rows.len() <= 4 && cs.len() <= 4 {
+            grew = false;
+            for &i in &rows.clone() {
+                for j in 0..cols {
+                    if !col_used[j] && !cs.contains(&j) && n[i][j] > 0.1 {
+                        cs.push(j);
+                        grew = true;
+                    }
+                }
+            }
+            for &j in &cs.clone() {
+                for (i, done) in row_done.iter().enumerate() {
+                    if !done && !rows.contains(&i) && n[i][j] > 0.1 {
+                        rows.push(i);
+                        grew = true;
+                    }
+                }
+            }
+        }
+        for &i in &rows {
+            row_done[i] = true;
+        }
+        if rows.len() != cs.len() || rows.len() < 2 || rows.len() > 4 {
+            continue;
+        }
+        let holds = rows
+            .iter()
+            .all(|&i| cs.iter().map(|&j| n[i][j]).sum::<f64>() >= threshold);
+        if !holds {
+            continue;
+        }
+        let sub: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|&i| cs.iter().map(|&j| n[i][j]).collect())
+            .collect();
+        for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
+            if let Some(j) = j {
+                m[rows[k]] = Some(cs[j]);
+                col_used[cs[j]] = true;
+            }
+        }
+    }
 }
 
 /// One-to-one matching, largest N first, above the threshold.
@@ -357,6 +434,8 @@ struct Sweep<'a> {
     solved: std::collections::HashMap<u64, Step>,
     /// Sparse-solver state for the speeds solved in order (subdivision).
     cache: SparseCache,
+    /// Per curve in a veering: its mode (and mass matrix) from before the veering began.
+    veer_ref: std::collections::HashMap<usize, (Mode, Sparse, usize)>,
 }
 
 /// Solves one speed of a sweep: the lowest `window` elastic modes.
@@ -503,7 +582,7 @@ impl Sweep<'_> {
         let mut a = self.steps.pop().expect("a first step");
         self.align_clusters(&mut a, &b);
         let n = nc2o(&a, &b);
-        let m = assign_with_clusters(&a, &b, &n, self.opts.threshold);
+        let mut m = assign_with_clusters(&a, &b, &n, self.opts.threshold);
         let tracked = self.opts.modes;
         let failed: Vec<usize> = (0..a.modes.len())
             .filter(|&i| i < tracked && m[i].is_none())
@@ -518,6 +597,50 @@ impl Sweep<'_> {
             self.advance(mid, depth + 1)?;
             return self.advance(target, depth + 1);
         }
+        // Through a veering the two shapes rotate into each other. Each curve keeps the shape
+        // it had before the veering began (frozen as its reference while the veering lasts):
+        // the pair's two modes go to whichever curve's reference they resemble more, so a curve
+        // jumps the gap at mid-veering instead of turning into its partner's shape.
+        let mut veering_curves: Vec<usize> = Vec::new();
+        let close = |i1: usize, i2: usize| {
+            let (w1, w2) = (a.modes[i1].wd, a.modes[i2].wd);
+            (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2)
+        };
+        // A veering lasts while its pair stays close, even at steps where the shapes happen not
+        // to mix much.
+        let mut active = veer.clone();
+        for (i1, c1) in a.curve.iter().enumerate() {
+            let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.2) else {
+                continue;
+            };
+            if let Some(i2) = a.curve.iter().position(|c| *c == Some(partner)) {
+                let pair = (i1.min(i2), i1.max(i2));
+                if !active.contains(&pair) && close(i1, i2) {
+                    active.push(pair);
+                }
+            }
+        }
+        for &(i1, i2) in &active {
+            let (Some(j1), Some(j2), Some(c1), Some(c2)) = (m[i1], m[i2], a.curve[i1], a.curve[i2])
+            else {
+                continue;
+            };
+            for (c, i, partner) in [(c1, i1, c2), (c2, i2, c1)] {
+                self.veer_ref
+                    .entry(c)
+                    .or_insert_with(|| (a.modes[i].clone(), a.m.clone(), partner));
+                veering_curves.push(c);
+            }
+            let score = |c: usize, j: usize| {
+                let (r, mr, _) = &self.veer_ref[&c];
+                nc2o_matrix(std::slice::from_ref(r), mr, &b.modes[j..=j], &b.m)[0][0]
+            };
+            if score(c1, j2) + score(c2, j1) > score(c1, j1) + score(c2, j2) {
+                m[i1] = Some(j2);
+                m[i2] = Some(j1);
+            }
+        }
+        self.veer_ref.retain(|c, _| veering_curves.contains(c));
         let step = self.steps.len() + 1;
         // Carry curves over matches; start curves for new modes.
         for (i, j) in m.iter().enumerate() {
@@ -567,7 +690,8 @@ impl Sweep<'_> {
                     b.modes[j2].wd,
                 );
                 let reversed = apart(wa1, wa2) && apart(wb1, wb2) && (wa1 < wa2) != (wb1 < wb2);
-                if reversed && (i1 < tracked || i2 < tracked) {
+                let veering = active.contains(&(i1.min(i2), i1.max(i2)));
+                if reversed && !veering && (i1 < tracked || i2 < tracked) {
                     self.events.push(Event {
                         step,
                         kind: EventKind::Switched,
@@ -596,11 +720,16 @@ impl Sweep<'_> {
             col_curves: b.curve.clone(),
             matrix: n,
         });
+        // Only the newest step's vectors are needed from here on.
+        a.strip();
         self.steps.push(a);
         self.steps.push(b);
         Ok(())
     }
 }
+
+/// Relative frequency band within which two curves whose shapes mix are veering.
+const VEER_BAND: f64 = 0.1;
 
 /// Matched pairs (i1, i2) of tracked modes whose shapes mix (cross NC2O > 0.1) while their
 /// frequencies are within 10 % of each other.
@@ -618,7 +747,7 @@ fn veering_pairs(
             let Some(j2) = m[i2] else { continue };
             let cross = n[i1][j2].max(n[i2][j1]);
             let (w1, w2) = (b.modes[j1].wd, b.modes[j2].wd);
-            let close = (w1 - w2).abs() < 0.1 * 0.5 * (w1 + w2);
+            let close = (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2);
             if cross > 0.1 && close {
                 out.push((i1, i2));
             }
@@ -690,53 +819,65 @@ pub fn campbell(
         next_curve: 0,
         solved: Default::default(),
         cache: SparseCache::default(),
+        veer_ref: Default::default(),
     };
-    // The speeds of the list are independent: solve them on all cores first; tracking (and the
-    // few speeds that subdivision adds) then runs in order.
+    // The speeds of the list are independent: worker threads solve them (thread t takes every
+    // T-th speed, warm-starting from its own previous one) while this thread tracks them in
+    // order. Bounded channels keep only a few steps' eigenvectors alive at a time, whatever the
+    // length of the sweep.
     let threads = if opts.threads > 0 {
         opts.threads
     } else {
         std::thread::available_parallelism().map_or(1, |n| n.get())
-    };
+    }
+    .clamp(1, speeds.len());
     let window = opts.modes + opts.margin;
-    let chunk = speeds.len().div_ceil(threads.max(1));
-    let results: Vec<Result<Vec<Step>, SolveError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = speeds
-            .chunks(chunk)
-            .map(|part| {
-                let mo = &sw.mode_opts;
-                scope.spawn(move || {
-                    // Consecutive speeds warm-start each other within a thread.
-                    let mut cache = SparseCache::default();
-                    part.iter()
-                        .map(|&s| solve_step(model, system, mo, window, s, &mut cache))
-                        .collect::<Result<Vec<_>, _>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(SolveError::Unsupported("a solver thread panicked".into()))
-                })
-            })
-            .collect()
-    });
-    for part in results {
-        for st in part? {
-            sw.solved.insert(st.speed.to_bits(), st);
+    let mode_opts = sw.mode_opts.clone();
+    // The first speed here: its solver state (the symbolic analyses, and the blocks no speed
+    // term touches, which need no second solve) seeds every thread.
+    let first_step = solve_step(model, system, &mode_opts, window, speeds[0], &mut sw.cache)?;
+    sw.solved.insert(speeds[0].to_bits(), first_step);
+    let seed = sw.cache.clone();
+    std::thread::scope(|scope| -> Result<(), CampbellError> {
+        let mut inbox = Vec::with_capacity(threads);
+        for t in 0..threads {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Step, SolveError>>(2);
+            inbox.push(rx);
+            let mo = &mode_opts;
+            let mut cache = seed.clone();
+            scope.spawn(move || {
+                for &s in speeds.iter().skip(t).step_by(threads) {
+                    if s == speeds[0] {
+                        continue;
+                    }
+                    let r = solve_step(model, system, mo, window, s, &mut cache);
+                    let failed = r.is_err();
+                    if tx.send(r).is_err() || failed {
+                        break;
+                    }
+                }
+            });
         }
-    }
-    let mut first = sw.solve(speeds[0])?;
-    for (i, c) in first.curve.iter_mut().enumerate() {
-        *c = Some(i);
-    }
-    sw.next_curve = first.modes.len();
-    sw.steps.push(first);
-    for &s in &speeds[1..] {
-        sw.advance(s, 0)?;
-    }
+        for (i, &s) in speeds.iter().enumerate() {
+            if i > 0 {
+                let st = inbox[i % threads].recv().unwrap_or_else(|_| {
+                    Err(SolveError::Unsupported("a solver thread stopped".into()))
+                })?;
+                sw.solved.insert(s.to_bits(), st);
+            }
+            if i == 0 {
+                let mut first = sw.solve(s)?;
+                for (i, c) in first.curve.iter_mut().enumerate() {
+                    *c = Some(i);
+                }
+                sw.next_curve = first.modes.len();
+                sw.steps.push(first);
+            } else {
+                sw.advance(s, 0)?;
+            }
+        }
+        Ok(())
+    })?;
 
     // Curves from the per-step assignments; keep those that are ever among the tracked lowest.
     let mut points: Vec<Vec<CurvePoint>> = vec![Vec::new(); sw.next_curve];

@@ -10,8 +10,8 @@
 
 use faer::{Mat, c64};
 
-use super::modes::{SolveError, Whirl, classify};
-use crate::assembly::{Sparse, System, dense};
+use super::modes::{Method, SolveError, Whirl, classify};
+use crate::assembly::{Sparse, System, dense, restrict, triplets};
 use crate::eigen::{self, EigenError};
 use crate::model::FeModel;
 
@@ -90,6 +90,203 @@ fn synchronous_roots(
     Ok(out)
 }
 
+type Parts = Vec<(Sparse, f64)>;
+
+/// Roots of Ω²A₂ + ΩA₁ + A₀ (complex coefficients given as weighted real parts) nearest 0,
+/// through the real form, until `count` positive ones are found or the space is exhausted.
+fn real_form_roots(
+    nb: usize,
+    [a2r, a2i, a1r, a1i, a0r]: [&Parts; 5],
+    count: usize,
+) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
+    let real_form = |re: &Parts, im: &Parts| -> Sparse {
+        let mut t: Vec<faer::sparse::Triplet<usize, usize, f64>> = Vec::new();
+        for (a, w) in re {
+            for e in triplets(a, *w) {
+                t.push(faer::sparse::Triplet::new(e.row, e.col, e.val));
+                t.push(faer::sparse::Triplet::new(e.row + nb, e.col + nb, e.val));
+            }
+        }
+        for (a, w) in im {
+            for e in triplets(a, *w) {
+                t.push(faer::sparse::Triplet::new(e.row, e.col + nb, -e.val));
+                t.push(faer::sparse::Triplet::new(e.row + nb, e.col, e.val));
+            }
+        }
+        faer::sparse::SparseColMat::try_new_from_triplets(2 * nb, 2 * nb, &t)
+            .expect("real-form triplets lie inside the matrix")
+    };
+    let (m2, c2, k2) = (
+        real_form(a2r, a2i),
+        real_form(a1r, a1i),
+        real_form(a0r, &Vec::new()),
+    );
+    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (mn, kn) = (fro(&m2), fro(&k2));
+    let scale = if mn > 0.0 && kn > 0.0 {
+        (kn / mn).sqrt()
+    } else {
+        1.0
+    };
+    let pattern = eigen::ShiftPattern::new(&m2, &c2, &k2)?;
+    // Each root of P shows once (complex) or twice (real, a double root of the real form), and
+    // negative roots come too: start with twice the count and double until enough.
+    let mut nev = (2 * count + 4).min(2 * nb);
+    loop {
+        let opts = eigen::SparseOptions {
+            nev,
+            left: false,
+            ..Default::default()
+        };
+        let pairs = eigen::sparse_eigenpairs(&m2, &c2, &k2, scale, &opts, Some(&pattern), None)?;
+        let got = pairs.len();
+        let mut found: Vec<(c64, Vec<c64>)> = Vec::new();
+        for p in pairs {
+            let i = c64::new(0.0, 1.0);
+            let a: Vec<c64> = (0..nb).map(|r| p.right[r] + i * p.right[nb + r]).collect();
+            let b: Vec<c64> = (0..nb).map(|r| p.right[r] - i * p.right[nb + r]).collect();
+            let norm = |v: &[c64]| v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            let (root, q) = if norm(&a) >= norm(&b) {
+                (p.lambda, a)
+            } else {
+                (p.lambda.conj(), b.iter().map(|z| z.conj()).collect())
+            };
+            // A second copy of a root (a double real root of the real form) adds nothing new
+            // unless its shape is independent of those already kept.
+            let mut rest = q.clone();
+            for (w, kept) in &found {
+                if (*w - root).norm() <= 1e-8 * root.norm().max(1e-300) {
+                    let kn2: f64 = kept.iter().map(|z| z.norm_sqr()).sum();
+                    let h = kept
+                        .iter()
+                        .zip(&rest)
+                        .fold(c64::new(0.0, 0.0), |s, (x, y)| s + x.conj() * y)
+                        / kn2;
+                    for (r, x) in rest.iter_mut().zip(kept) {
+                        *r -= h * x;
+                    }
+                }
+            }
+            if norm(&rest) > 1e-3 * norm(&q) {
+                found.push((root, rest));
+            }
+        }
+        let positive = found.iter().filter(|r| r.0.re > 0.0).count();
+        if positive >= count || got < nev || nev >= 2 * nb {
+            return Ok(found);
+        }
+        nev = (2 * nev).min(2 * nb);
+    }
+}
+
+/// Above this many DOFs [`critical_speeds`] uses the sparse solver unless told otherwise.
+pub const AUTO_SPARSE_DOFS: usize = 300;
+
+/// How to search for critical speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalOptions {
+    /// Highest (reference) speed reported, rad/s.
+    pub max_speed: f64,
+    /// Eigensolver; `None` picks the dense one up to [`AUTO_SPARSE_DOFS`] DOFs.
+    pub method: Option<Method>,
+    /// With the sparse solver: the lowest this many critical speeds per order (the dense
+    /// solver finds them all).
+    pub count: usize,
+}
+
+impl Default for CriticalOptions {
+    fn default() -> Self {
+        Self {
+            max_speed: f64::INFINITY,
+            method: None,
+            count: 12,
+        }
+    }
+}
+
+/// The synchronous roots nearest Ω = 0, sparse, block by block. The problem has complex
+/// coefficients; its real form R(P) = [[Re P, −Im P], [Im P, Re P]] (2n real DOFs) has the roots
+/// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
+/// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
+/// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
+fn synchronous_roots_sparse(
+    system: &System,
+    order: f64,
+    bearing_speed: f64,
+    count: usize,
+) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
+    let n = system.dofs.n();
+    let base = system.at_speed_bearings_only(bearing_speed);
+    let mut pos = vec![usize::MAX; n];
+    let mut out: Vec<(c64, Vec<c64>)> = Vec::new();
+    for idx in &system.blocks {
+        let nb = idx.len();
+        for (l, &g) in idx.iter().enumerate() {
+            pos[g] = l;
+        }
+        let sub = |a: &Sparse| restrict(a, idx, &pos);
+        let (m, c, k) = (sub(&base.m), sub(&base.c), sub(&base.k));
+        if m.val().iter().all(|v| *v == 0.0) {
+            for &g in idx {
+                pos[g] = usize::MAX;
+            }
+            continue;
+        }
+        // Real and imaginary parts of the coefficients A₂ (of Ω²), A₁ and A₀.
+        let (a2r, mut a2i): (Parts, Parts) = (vec![(m.clone(), -order * order)], vec![]);
+        let (mut a1r, mut a1i): (Parts, Parts) = (vec![], vec![(c.clone(), order)]);
+        let mut a0r: Parts = vec![(k.clone(), 1.0)];
+        for (j, r) in system.rotors.iter().enumerate() {
+            let (beta, alpha) = system.rotor_speeds[j];
+            let (g, kc) = (sub(&r.g), sub(&r.kc));
+            a2i.push((g.clone(), order * beta));
+            a1i.push((g, order * alpha));
+            a1r.push((kc.clone(), beta));
+            a0r.push((kc, alpha));
+        }
+        for &g in idx {
+            pos[g] = usize::MAX;
+        }
+        let speed_terms = a2i
+            .iter()
+            .chain(&a1r)
+            .chain(a1i.iter().skip(1))
+            .chain(a0r.iter().skip(1))
+            .any(|(a, w)| *w != 0.0 && a.val().iter().any(|v| *v != 0.0));
+        let found: Vec<(c64, Vec<c64>)> = if !speed_terms {
+            // No rotor term reaches this block: P(Ω) = Q(inΩ), so the roots are the block's
+            // own modes, Ω = −iλ/n, those with Im λ ≥ 0 the positive ones.
+            let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+            let (mn, kn) = (fro(&m), fro(&k));
+            let scale = if mn > 0.0 && kn > 0.0 {
+                (kn / mn).sqrt()
+            } else {
+                1.0
+            };
+            let opts = eigen::SparseOptions {
+                nev: count.min(nb),
+                left: false,
+                ..Default::default()
+            };
+            let i = c64::new(0.0, 1.0);
+            eigen::sparse_eigenpairs(&m, &c, &k, scale, &opts, None, None)?
+                .into_iter()
+                .map(|p| (-i * p.lambda / order, p.right[..nb].to_vec()))
+                .collect()
+        } else {
+            real_form_roots(nb, [&a2r, &a2i, &a1r, &a1i, &a0r], count)?
+        };
+        for (w, q) in found {
+            let mut full = vec![c64::new(0.0, 0.0); n];
+            for (l, &g) in idx.iter().enumerate() {
+                full[g] = q[l];
+            }
+            out.push((w, full));
+        }
+    }
+    Ok(out)
+}
+
 /// Critical speeds for each order (1 = unbalance) up to `max_speed` (rad/s), lowest first.
 /// Roots with ζ ≥ 1 (not a resonance) are left out.
 pub fn critical_speeds(
@@ -98,13 +295,46 @@ pub fn critical_speeds(
     orders: &[f64],
     max_speed: f64,
 ) -> Result<Vec<CriticalSpeed>, SolveError> {
+    let opts = CriticalOptions {
+        max_speed,
+        ..Default::default()
+    };
+    critical_speeds_with(model, system, orders, &opts)
+}
+
+/// [`critical_speeds`] with the solver and the count chosen.
+pub fn critical_speeds_with(
+    model: &FeModel,
+    system: &System,
+    orders: &[f64],
+    opts: &CriticalOptions,
+) -> Result<Vec<CriticalSpeed>, SolveError> {
+    let max_speed = opts.max_speed;
+    let sparse = match opts.method {
+        Some(m) => m == Method::Sparse,
+        None => system.dofs.n() > AUTO_SPARSE_DOFS,
+    };
+    let roots_at = |order: f64, speed: f64| {
+        if sparse {
+            synchronous_roots_sparse(system, order, speed, opts.count)
+        } else {
+            synchronous_roots(system, order, speed)
+        }
+    };
     let mut out: Vec<CriticalSpeed> = Vec::new();
     let base = system.at_speed_bearings_only(0.0);
     // Roots this close to Ω = 0 are rigid-body motions, not resonances.
-    let rigid = 1e-6 * eigen::frequency_scale(&dense(&base.m), &dense(&base.k));
+    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (mn, kn) = (fro(&base.m), fro(&base.k));
+    let rigid = 1e-6
+        * if mn > 0.0 && kn > 0.0 {
+            (kn / mn).sqrt()
+        } else {
+            1.0
+        };
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
     for &order in orders {
-        let roots = synchronous_roots(system, order, 0.0)?;
+        let roots = roots_at(order, 0.0)?;
         for (mut w, mut q) in roots {
             if w.re <= rigid || w.re.is_nan() {
                 continue;
@@ -112,7 +342,7 @@ pub fn critical_speeds(
             if has_tables {
                 // Fixed point: bearings read at the root's own speed.
                 for _ in 0..30 {
-                    let again = synchronous_roots(system, order, w.re)?;
+                    let again = roots_at(order, w.re)?;
                     let Some((w2, q2)) = again
                         .into_iter()
                         .filter(|r| r.0.re > 0.0)
@@ -147,6 +377,23 @@ pub fn critical_speeds(
             .total_cmp(&b.order)
             .then(a.speed.total_cmp(&b.speed))
     });
+    if sparse {
+        // The sparse search promises the lowest `count` of each order.
+        let mut seen: Vec<(f64, usize)> = Vec::new();
+        out.retain(|c| {
+            let k = match seen.iter_mut().find(|s| s.0 == c.order) {
+                Some(s) => {
+                    s.1 += 1;
+                    s.1
+                }
+                None => {
+                    seen.push((c.order, 1));
+                    1
+                }
+            };
+            k <= opts.count
+        });
+    }
     Ok(out)
 }
 

@@ -10,7 +10,10 @@ pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
     OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
 };
-pub use critical::{BearingCurve, CriticalSpeed, UcsMap, critical_speeds, ucs_map};
+pub use critical::{
+    AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, UcsMap, critical_speeds,
+    critical_speeds_with, ucs_map,
+};
 pub use modes::{
     EnergyShares, Method, Mode, ModeOptions, Modes, Orbit, SolveError, SparseCache, Whirl, modes,
     modes_cached,

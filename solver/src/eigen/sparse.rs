@@ -32,14 +32,18 @@ pub struct SparseOptions {
     pub shift: f64,
     /// Relative Ritz residual for convergence.
     pub tol: f64,
+    /// Whether to compute left eigenvectors (otherwise `left` is empty and the right vectors
+    /// are only normalised).
+    pub left: bool,
 }
 
 impl Default for SparseOptions {
     fn default() -> Self {
         Self {
             nev: 12,
-            shift: -1e-2,
+            shift: -1e-3,
             tol: 1e-12,
+            left: true,
         }
     }
 }
@@ -403,6 +407,67 @@ impl Arnoldi {
             .collect()
     }
 
+    /// Thick restart: the basis shrinks to an orthonormal basis of the invariant subspace of
+    /// H_k that belongs to the `keep` (or a few more, to finish a conjugate pair or cluster)
+    /// Ritz values of largest |θ|, plus the unapplied tail; the Arnoldi relation carries over
+    /// with H = [[UᵀH_kU], [H_tail U]]. Returns false when nothing would be gained.
+    fn restart(&mut self, ritz: &[(c64, Vec<c64>, f64)], keep: usize) -> bool {
+        let (k, nv) = (self.k, self.nv);
+        let tail = nv - k;
+        if ritz.len() != k || tail == 0 {
+            return false;
+        }
+        let mut order: Vec<usize> = (0..k).collect();
+        order.sort_by(|&a, &b| ritz[b].0.norm().total_cmp(&ritz[a].0.norm()));
+        let mut u: Vec<Vec<f64>> = Vec::new();
+        let mut last = f64::NAN;
+        for &i in &order {
+            let t = ritz[i].0.norm();
+            if u.len() >= keep && (t - last).abs() > 1e-10 * t {
+                break;
+            }
+            last = t;
+            for part in 0..2 {
+                let mut z: Vec<f64> = ritz[i]
+                    .1
+                    .iter()
+                    .map(|c| if part == 0 { c.re } else { c.im })
+                    .collect();
+                let before = z.iter().map(|x| x * x).sum::<f64>().sqrt();
+                for _ in 0..2 {
+                    for q in &u {
+                        let h: f64 = q.iter().zip(&z).map(|(a, b)| a * b).sum();
+                        for (zi, qi) in z.iter_mut().zip(q) {
+                            *zi -= h * qi;
+                        }
+                    }
+                }
+                let after = z.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if after > 1e-8 * before && after > 1e-14 {
+                    u.push(z.into_iter().map(|x| x / after).collect());
+                }
+            }
+        }
+        let p = u.len();
+        if p == 0 || p + tail >= k {
+            return false;
+        }
+        let u = Mat::<f64>::from_fn(k, p, |i, j| u[j][i]);
+        let hk = self.h.submatrix(0, 0, k, k);
+        let h11 = u.transpose() * (hk * &u);
+        let h21 = self.h.submatrix(k, 0, tail, k) * &u;
+        let w = self.v.subcols(0, k) * &u;
+        let vt = self.v.subcols(k, tail).to_owned();
+        self.v.subcols_mut(0, p).copy_from(&w);
+        self.v.subcols_mut(p, tail).copy_from(&vt);
+        self.h.fill(0.0);
+        self.h.submatrix_mut(0, 0, p, p).copy_from(&h11);
+        self.h.submatrix_mut(p, 0, tail, p).copy_from(&h21);
+        self.k = p;
+        self.nv = p + tail;
+        true
+    }
+
     /// x = V[:, ..k] y.
     fn vector(&self, y: &[c64]) -> Vec<c64> {
         let len = self.v.nrows();
@@ -506,24 +571,38 @@ fn converge(
     kr: &mut Arnoldi,
     op: &mut Operator,
     first: usize,
+    keep: usize,
     shift: f64,
     done: &mut dyn FnMut(&[Cand]) -> bool,
 ) -> (Vec<Cand>, bool) {
     let cap = kr.v.ncols();
     let mut dim = first.min(cap);
+    let mut restarts = 0;
     loop {
         kr.grow(op, dim);
-        let cands = candidates(kr.ritz(), shift);
+        let ritz = kr.ritz();
+        let cands = candidates(ritz.clone(), shift);
         if done(&cands) {
             return (cands, true);
         }
-        if kr.k >= kr.nv || kr.k >= cap {
+        if kr.k >= kr.nv {
             return (cands, false);
+        }
+        if kr.k >= cap {
+            if restarts >= MAX_RESTARTS || !kr.restart(&ritz, keep) {
+                return (cands, false);
+            }
+            restarts += 1;
+            dim = cap;
+            continue;
         }
         // Each check costs a dense eigendecomposition of the projected matrix: not too often.
         dim = (dim + (dim / 4).max(8)).min(cap);
     }
 }
+
+/// Thick restarts allowed before giving up.
+const MAX_RESTARTS: usize = 60;
 
 /// The `nev` modes nearest the shift (Im λ ≥ 0), with left eigenvectors, biorthonormalised.
 /// `pattern` (from [`ShiftPattern::new`] on the same structure) skips the symbolic analysis;
@@ -561,7 +640,12 @@ pub fn sparse_eigenpairs(
     };
     let len = 2 * n;
     let nev = opts.nev.min(n);
-    let cap = (8 * nev + 64).min(len);
+    // Krylov dimension before a thick restart, and what a restart keeps (real dimensions:
+    // two per complex mode, plus room for the rigid-body and neighbouring Ritz values).
+    let cap = 4 * nev + 24;
+    // A small problem is cheaper in one pass over its whole space than in restarted cycles.
+    let cap = if len <= (2 * cap).max(200) { len } else { cap };
+    let keep = 2 * nev + 8;
     let warm = start
         .as_deref()
         .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
@@ -571,7 +655,7 @@ pub fn sparse_eigenpairs(
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
     let mut right = Arnoldi::new(len, cap, &starts);
     let tol = opts.tol;
-    let (cands, ok) = converge(&mut right, &mut op, first, s, &mut |c: &[Cand]| {
+    let (cands, ok) = converge(&mut right, &mut op, first, keep, s, &mut |c: &[Cand]| {
         c.len() >= nev && c[..nev].iter().all(|c| c.resid <= tol * c.theta)
     });
     // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
@@ -582,6 +666,21 @@ pub fn sparse_eigenpairs(
     }
     let wanted: Vec<Cand> = cands.into_iter().take(nev).collect();
     let lambdas: Vec<c64> = wanted.iter().map(|w| w.lambda).collect();
+    if !opts.left {
+        let pairs: Vec<StatePair> = wanted
+            .iter()
+            .map(|w| StatePair {
+                lambda: w.lambda * scale,
+                right: right.vector(&w.y),
+                left: Vec::new(),
+            })
+            .collect();
+        if let Some(w) = start {
+            w.right = pairs.iter().map(|p| p.right.clone()).collect();
+            w.dim = right.k;
+        }
+        return Ok(pairs);
+    }
     let lefts = left_vectors(m, c, k, [ks, cs], &lambdas, pattern)?;
     let mut pairs: Vec<StatePair> = wanted
         .iter()
