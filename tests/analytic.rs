@@ -156,6 +156,60 @@ ktors = 1e12
     assert!(*fw_top.last().unwrap() > 2.0 * last && *fw_top.last().unwrap() < 2.2 * last);
 }
 
+/// Forward means the way the rotor spins. A rotor spinning backwards about its axis
+/// (speed_ratio = −1) is the mirror image of the same rotor spinning forwards: the same
+/// frequencies, and the same labels, the forward tilt branch still rising towards (Ip/Id)·|Ω|.
+#[test]
+fn whirl_direction_follows_the_spin() {
+    let text = |ratio: f64| {
+        format!(
+            r#"
+format = "whirl/1"
+[materials.light]
+E = 2e11
+nu = 0.3
+rho = 1e-3
+[[rotors]]
+name = "overhung"
+material = "light"
+speed_ratio = {ratio}
+stations = [
+  {{ z = 0.0, name = "root", od = 0.04 }},
+  {{ z = 0.3, name = "tip", disk = {{ m = 10.0, Ip = 0.2, Id = 0.1 }} }},
+]
+[[bearings]]
+name = "clamp"
+node = "root"
+kxx = 1e12
+kyy = 1e12
+kzz = 1e12
+ktilt = 1e12
+ktors = 1e12
+"#
+        )
+    };
+    let omega = 3000.0;
+    let lateral = |ratio: f64| {
+        let (model, system) = build(&text(ratio));
+        let m = modes_at(&model, &system, omega);
+        m.modes
+            .into_iter()
+            .filter(|m| m.whirl.is_lateral() && m.wd < 1e5)
+            .map(|m| (m.wd, m.whirl))
+            .collect::<Vec<_>>()
+    };
+    let (plus, minus) = (lateral(1.0), lateral(-1.0));
+    assert_eq!(plus.len(), 4);
+    assert_eq!(minus.len(), 4);
+    for (p, q) in plus.iter().zip(&minus) {
+        assert!(rel(p.0, q.0) < 1e-9, "{plus:?} vs {minus:?}");
+        assert_eq!(p.1, q.1, "{plus:?} vs {minus:?}");
+    }
+    let top = minus.last().unwrap();
+    assert_eq!(top.1, Whirl::Fw);
+    assert!(top.0 > 2.0 * omega && top.0 < 2.2 * omega);
+}
+
 /// Euler–Bernoulli switches: with shear, rotary inertia and gyroscopics off, a pinned–pinned
 /// shaft has ω_n = (nπ)²·√(EI/(ρAL⁴)).
 #[test]

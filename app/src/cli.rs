@@ -639,7 +639,7 @@ fn critical(
     if json {
         let list: Vec<Value> = cs
             .iter()
-            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta, "whirl": c.whirl.as_str()}))
+            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta, "whirl": c.whirl.as_str(), "clamped_bearings": c.clamped_bearings}))
             .collect();
         return Ok(json!({"critical_speeds": list}).to_string());
     }
@@ -655,6 +655,13 @@ fn critical(
             c.speed,
             c.zeta,
             c.whirl.as_str()
+        );
+    }
+    for c in cs.iter().filter(|c| !c.clamped_bearings.is_empty()) {
+        out += &format!(
+            "note: at {:.4} rad/s the speed lies outside the coefficient table of {}; end values used\n",
+            c.speed,
+            c.clamped_bearings.join(", ")
         );
     }
     Ok(out.trim_end().to_owned())

@@ -320,3 +320,35 @@ fn sparse_method_reproduces_the_published_modes() {
         assert!((got - want).abs() / want < 5e-4, "{got} vs {want}");
     }
 }
+
+/// A critical speed outside a bearing's speed table says so (text note and JSON list), and the
+/// table's end values are used: the Jeffcott critical speed stays √(k/m).
+#[test]
+fn critical_reports_clamped_tables() {
+    let dir = std::env::temp_dir().join(format!("whirl-cli-clamp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("table.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/jeffcott.toml"
+    ))
+    .unwrap();
+    let text = text.replace(
+        "kxx = 1e6\nkyy = 1e6",
+        "speeds = [0.0, 10.0]\nkxx = [1e6, 1e6]\nkyy = [1e6, 1e6]",
+    );
+    assert!(text.contains("speeds = [0.0, 10.0]"));
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let o = whirl(&["critical", p]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("outside the coefficient table of shaft"),
+        "{}",
+        stdout(&o)
+    );
+    let v = json(&["critical", p, "--json"]);
+    let c = &v["critical_speeds"][0];
+    assert!((c["speed_rad_s"].as_f64().unwrap() - (1e6f64 / 10.0).sqrt()).abs() < 1e-6);
+    assert_eq!(c["clamped_bearings"][0], "shaft");
+}

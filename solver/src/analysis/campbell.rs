@@ -561,6 +561,7 @@ impl Sweep<'_> {
                     self.system,
                     &full,
                     self.mode_opts.orbit_fraction,
+                    a.speed,
                 );
                 let md = &mut a.modes[k];
                 md.right = r;

@@ -26,6 +26,9 @@ pub struct CriticalSpeed {
     pub zeta: f64,
     /// Whirl label of the critical mode shape.
     pub whirl: Whirl,
+    /// Bearings whose speed tables were read outside their range at this speed (end values
+    /// used).
+    pub clamped_bearings: Vec<String>,
 }
 
 fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
@@ -363,12 +366,18 @@ pub fn critical_speeds_with(
                 continue;
             }
             let full = system.dofs.expand(&q);
-            let (whirl, _, _) = classify(model, system, &full, 1e-6);
+            let (whirl, _, _) = classify(model, system, &full, 1e-6, w.re);
+            let clamped_bearings = if has_tables {
+                system.at_speed_bearings_only(w.re).clamped_bearings
+            } else {
+                Vec::new()
+            };
             out.push(CriticalSpeed {
                 order,
                 speed: w.re,
                 zeta,
                 whirl,
+                clamped_bearings,
             });
         }
     }

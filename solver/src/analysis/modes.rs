@@ -74,9 +74,10 @@ pub struct EnergyShares {
 pub struct Orbit {
     /// Node index.
     pub node: usize,
-    /// Forward radius ½|a + ib|.
+    /// Forward radius: ½|a + ib| for a rotor spinning positively about its axis (½|a − ib| when
+    /// it spins the other way).
     pub r_forward: f64,
-    /// Backward radius ½|a − ib|.
+    /// Backward radius, the other one of the two.
     pub r_backward: f64,
 }
 
@@ -508,7 +509,7 @@ fn make_mode(
     let right: Vec<c64> = p.right.iter().map(|v| *v * factor).collect();
     let left: Vec<c64> = p.left.iter().map(|v| *v / factor.conj()).collect();
 
-    let (whirl, energy, orbits) = classify(model, system, &full, opts.orbit_fraction);
+    let (whirl, energy, orbits) = classify(model, system, &full, opts.orbit_fraction, sm.omega_ref);
 
     let wd = lambda.im.max(0.0);
     let wn = lambda.norm();
@@ -539,15 +540,19 @@ fn make_mode(
     }
 }
 
-/// Whirl label, energy shares and orbits of a mode shape given on all full DOFs.
+/// Whirl label, energy shares and orbits of a mode shape given on all full DOFs, at reference
+/// speed `omega_ref`. Forward means whirling the way the rotor spins: for a rotor turning
+/// backwards about its axis e (negative speed) the forward and backward radii of SPEC §4
+/// trade places. At rest the axis e gives the sense.
 pub fn classify(
     model: &FeModel,
     system: &System,
     full: &[c64],
     orbit_fraction: f64,
+    omega_ref: f64,
 ) -> (Whirl, EnergyShares, Vec<Orbit>) {
     let energy = energy_shares(model, system, full);
-    let orbits = orbits(model, full);
+    let orbits = orbits(model, full, omega_ref);
     (label(&orbits, &energy, orbit_fraction), energy, orbits)
 }
 
@@ -644,19 +649,26 @@ fn energy_shares(model: &FeModel, system: &System, full: &[c64]) -> EnergyShares
 }
 
 /// Orbits at every rotor node, from the translation in the rotor's lateral axes (a, b).
-fn orbits(model: &FeModel, full: &[c64]) -> Vec<Orbit> {
+fn orbits(model: &FeModel, full: &[c64], omega_ref: f64) -> Vec<Orbit> {
     let mut out = Vec::new();
     for (ri, r) in model.rotors.iter().enumerate() {
+        let reversed = r.speed(omega_ref) < 0.0;
         for &ni in &r.nodes {
             debug_assert_eq!(model.nodes[ni].rotor, Some(ri));
             let t = [full[ni * 6], full[ni * 6 + 1], full[ni * 6 + 2]];
             let a = dot(r.frame.a, t);
             let b = dot(r.frame.b, t);
             let i = c64::new(0.0, 1.0);
+            let (plus, minus) = (0.5 * (a + i * b).norm(), 0.5 * (a - i * b).norm());
+            let (r_forward, r_backward) = if reversed {
+                (minus, plus)
+            } else {
+                (plus, minus)
+            };
             out.push(Orbit {
                 node: ni,
-                r_forward: 0.5 * (a + i * b).norm(),
-                r_backward: 0.5 * (a - i * b).norm(),
+                r_forward,
+                r_backward,
             });
         }
     }
