@@ -519,3 +519,47 @@ fn veering_pair_is_reported_and_keeps_its_shape() {
         assert!((p.wd - q.wd).abs() > 0.01 * wp, "{p:?} vs {q:?}");
     }
 }
+
+/// A sparse Campbell sweep (warm starts, blocks solved once when no speed term reaches them,
+/// fewer modes asked of the blocks that change) gives the same lowest frequencies at every
+/// speed as the dense sweep, on models with one, three and more DOF blocks.
+#[test]
+fn sparse_sweep_matches_dense_sweep() {
+    use analysis::Method;
+    for name in ["friswell_5_9_5", "pedestal_veering", "two_rotor_gearbox"] {
+        let (_, model, system) = load(name);
+        let sp = speeds(6000.0, 13);
+        let run = |method| {
+            let opts = CampbellOptions {
+                modes: 8,
+                method,
+                ..Default::default()
+            };
+            let c = campbell(&model, &system, &sp, &opts).unwrap();
+            // The eight lowest frequencies at each speed of the list.
+            sp.iter()
+                .map(|s| {
+                    let k = c.speeds.iter().position(|x| x == s).unwrap();
+                    let mut w: Vec<f64> = c
+                        .curves
+                        .iter()
+                        .flat_map(|cu| cu.points.iter().filter(|p| p.step == k).map(|p| p.wd))
+                        .collect();
+                    w.sort_by(f64::total_cmp);
+                    w.truncate(8);
+                    w
+                })
+                .collect::<Vec<_>>()
+        };
+        let (dense, sparse) = (run(Method::Dense), run(Method::Sparse));
+        for (k, (d, s)) in dense.iter().zip(&sparse).enumerate() {
+            assert_eq!(d.len(), 8, "{name}");
+            for (a, b) in d.iter().zip(s) {
+                assert!(
+                    rel(*a, *b) < 1e-9,
+                    "{name} at step {k}: dense {d:?} sparse {s:?}"
+                );
+            }
+        }
+    }
+}

@@ -224,6 +224,8 @@ struct BlockState {
     pattern: Option<eigen::ShiftPattern>,
     warm: eigen::WarmStart,
     last: Option<LastSolve>,
+    /// How many of the overall nearest modes this block supplied last time.
+    hint: Option<usize>,
 }
 
 #[derive(Debug, Clone)]
@@ -241,9 +243,55 @@ fn same(a: &Sparse, b: &Sparse) -> bool {
         && a.val() == b.val()
 }
 
-/// The `nev` modes nearest the shift of the sparse solver, block by block: each block gives
-/// its own `nev` nearest (so none of the overall nearest can be missing), and the union is cut
-/// back to the `nev` nearest.
+/// Solves one block (or reuses its last result when its matrices have not changed).
+fn solve_block(
+    st: &mut BlockState,
+    mats: &[Sparse; 3],
+    scale: f64,
+    nev: usize,
+) -> Result<Vec<StatePair>, SolveError> {
+    if let Some(l) = st
+        .last
+        .as_ref()
+        .filter(|l| l.scale == scale && l.nev == nev && (0..3).all(|i| same(&l.mats[i], &mats[i])))
+    {
+        return Ok(l.pairs.clone());
+    }
+    let [m, c, k] = mats;
+    if !st
+        .pattern
+        .as_ref()
+        .is_some_and(|p| p.covers(m) && p.covers(c) && p.covers(k))
+    {
+        st.pattern = Some(eigen::ShiftPattern::new(m, c, k)?);
+    }
+    let opts = eigen::SparseOptions {
+        nev,
+        ..Default::default()
+    };
+    let pairs = eigen::sparse_eigenpairs(
+        m,
+        c,
+        k,
+        scale,
+        &opts,
+        st.pattern.as_ref(),
+        Some(&mut st.warm),
+    )?;
+    st.last = Some(LastSolve {
+        mats: mats.clone(),
+        scale,
+        nev,
+        pairs: pairs.clone(),
+    });
+    Ok(pairs)
+}
+
+/// The `nev` modes nearest the shift of the sparse solver, block by block. Every block could
+/// supply all `nev`; a block whose matrices change with speed is asked for fewer — as many as
+/// it supplied at the previous speed, plus two — and asked again for all `nev` when the
+/// overall cut falls beyond the farthest mode it returned (so none of the nearest can be
+/// missing).
 fn sparse_pairs(
     system: &System,
     sm: &SpeedMatrices,
@@ -256,14 +304,18 @@ fn sparse_pairs(
     if cache.blocks.len() != blocks.len() {
         cache.blocks = vec![BlockState::default(); blocks.len()];
     }
-    let sopts = eigen::SparseOptions {
-        nev,
-        ..Default::default()
-    };
+    let shift = eigen::SparseOptions::default().shift;
+    let dist = |p: &StatePair| (p.lambda / scale - c64::new(shift, 0.0)).norm();
     let mut pos = vec![usize::MAX; n];
-    let mut all: Vec<StatePair> = Vec::new();
-    for (idx, st) in blocks.iter().zip(&mut cache.blocks) {
-        let nb = idx.len();
+    struct Solved {
+        block: usize,
+        mats: [Sparse; 3],
+        pairs: Vec<StatePair>,
+        asked: usize,
+        full: usize,
+    }
+    let mut solved: Vec<Solved> = Vec::new();
+    for (b, idx) in blocks.iter().enumerate() {
         let mats = if blocks.len() == 1 {
             [sm.m.clone(), sm.c.clone(), sm.k.clone()]
         } else {
@@ -280,47 +332,63 @@ fn sparse_pairs(
         if mats[0].val().iter().all(|v| *v == 0.0) {
             continue;
         }
-        let nev_b = nev.min(nb);
-        let reuse = st.last.as_ref().filter(|l| {
-            l.scale == scale && l.nev == nev_b && (0..3).all(|i| same(&l.mats[i], &mats[i]))
-        });
-        let pairs = match reuse {
-            Some(l) => l.pairs.clone(),
-            None => {
-                let [m, c, k] = &mats;
-                if !st
-                    .pattern
-                    .as_ref()
-                    .is_some_and(|p| p.covers(m) && p.covers(c) && p.covers(k))
-                {
-                    st.pattern = Some(eigen::ShiftPattern::new(m, c, k)?);
-                }
-                let opts = eigen::SparseOptions {
-                    nev: nev_b,
-                    ..sopts.clone()
-                };
-                let pairs = eigen::sparse_eigenpairs(
-                    m,
-                    c,
-                    k,
-                    scale,
-                    &opts,
-                    st.pattern.as_ref(),
-                    Some(&mut st.warm),
-                )?;
-                st.last = Some(LastSolve {
-                    mats: mats.clone(),
-                    scale,
-                    nev: nev_b,
-                    pairs: pairs.clone(),
-                });
-                pairs
-            }
+        let full = nev.min(idx.len());
+        let st = &mut cache.blocks[b];
+        let unchanged = st
+            .last
+            .as_ref()
+            .is_some_and(|l| l.scale == scale && (0..3).all(|i| same(&l.mats[i], &mats[i])));
+        let ask = match (unchanged, st.hint) {
+            (false, Some(h)) if blocks.len() > 1 => (h + 2).clamp(1, full),
+            _ => full,
         };
+        let pairs = solve_block(st, &mats, scale, ask)?;
+        solved.push(Solved {
+            block: b,
+            mats,
+            pairs,
+            asked: ask,
+            full,
+        });
+    }
+    loop {
+        let mut d: Vec<f64> = solved
+            .iter()
+            .flat_map(|s| s.pairs.iter().map(dist))
+            .collect();
+        d.sort_by(f64::total_cmp);
+        let cut = d
+            .get(nev.saturating_sub(1))
+            .copied()
+            .unwrap_or(f64::INFINITY);
+        // A block asked for fewer than all must reach past the cut.
+        let short = solved.iter_mut().find(|s| {
+            s.asked < s.full
+                && s.pairs.len() == s.asked
+                && s.pairs.iter().map(dist).fold(0.0, f64::max) < cut
+        });
+        match short {
+            Some(s) => {
+                s.pairs = solve_block(&mut cache.blocks[s.block], &s.mats, scale, s.full)?;
+                s.asked = s.full;
+            }
+            None => {
+                for s in &solved {
+                    let supplied = s.pairs.iter().filter(|p| dist(p) <= cut).count();
+                    cache.blocks[s.block].hint = Some(supplied);
+                }
+                break;
+            }
+        }
+    }
+    let mut all: Vec<StatePair> = Vec::new();
+    for Solved { block, pairs, .. } in solved {
         if blocks.len() == 1 {
             all.extend(pairs);
             continue;
         }
+        let idx = &blocks[block];
+        let nb = idx.len();
         let embed = |v: &[c64]| -> Vec<c64> {
             let mut out = vec![c64::new(0.0, 0.0); 2 * n];
             for (l, &g) in idx.iter().enumerate() {
@@ -335,7 +403,6 @@ fn sparse_pairs(
             left: embed(&p.left),
         }));
     }
-    let dist = |p: &StatePair| (p.lambda / scale - c64::new(sopts.shift, 0.0)).norm();
     all.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
     all.truncate(nev);
     Ok(all)

@@ -468,26 +468,21 @@ impl Arnoldi {
         true
     }
 
-    /// x = V[:, ..k] y.
-    fn vector(&self, y: &[c64]) -> Vec<c64> {
-        let len = self.v.nrows();
-        let mut re = vec![0.0; len];
-        let mut im = vec![0.0; len];
-        for (j, yj) in y.iter().enumerate() {
-            let col = self
-                .v
-                .col(j)
-                .try_as_col_major()
-                .expect("contiguous")
-                .as_slice();
-            for i in 0..len {
-                re[i] += col[i] * yj.re;
-                im[i] += col[i] * yj.im;
-            }
-        }
-        re.into_iter()
-            .zip(im)
-            .map(|(a, b)| c64::new(a, b))
+    /// x = V[:, ..k] y for several y at once (two real matrix products).
+    fn vectors(&self, ys: &[Vec<c64>]) -> Vec<Vec<c64>> {
+        let k = ys.first().map_or(0, Vec::len);
+        let yr = Mat::<f64>::from_fn(k, ys.len(), |i, j| ys[j][i].re);
+        let yi = Mat::<f64>::from_fn(k, ys.len(), |i, j| ys[j][i].im);
+        let basis = self.v.subcols(0, k);
+        let (xr, xi) = (basis * &yr, basis * &yi);
+        (0..ys.len())
+            .map(|j| {
+                xr.col(j)
+                    .iter()
+                    .zip(xi.col(j).iter())
+                    .map(|(a, b)| c64::new(*a, *b))
+                    .collect()
+            })
             .collect()
     }
 }
@@ -649,7 +644,8 @@ pub fn sparse_eigenpairs(
     let warm = start
         .as_deref()
         .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
-    let first = warm.map_or(2 * nev + 8, |w| w.dim.saturating_sub(6).max(nev + 4));
+    // With a warm start, the first check where the previous speed converged.
+    let first = warm.map_or(2 * nev + 8, |w| w.dim.max(nev + 4));
     // An isotropic rotor has every eigenvalue twice: a block of two start vectors.
     let block = 2;
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
@@ -666,12 +662,15 @@ pub fn sparse_eigenpairs(
     }
     let wanted: Vec<Cand> = cands.into_iter().take(nev).collect();
     let lambdas: Vec<c64> = wanted.iter().map(|w| w.lambda).collect();
+    let ys: Vec<Vec<c64>> = wanted.iter().map(|w| w.y.clone()).collect();
+    let rights = right.vectors(&ys);
     if !opts.left {
         let pairs: Vec<StatePair> = wanted
             .iter()
-            .map(|w| StatePair {
+            .zip(rights)
+            .map(|(w, right)| StatePair {
                 lambda: w.lambda * scale,
-                right: right.vector(&w.y),
+                right,
                 left: Vec::new(),
             })
             .collect();
@@ -684,10 +683,11 @@ pub fn sparse_eigenpairs(
     let lefts = left_vectors(m, c, k, [ks, cs], &lambdas, pattern)?;
     let mut pairs: Vec<StatePair> = wanted
         .iter()
+        .zip(rights)
         .zip(lefts)
-        .map(|(w, left)| StatePair {
+        .map(|((w, right), left)| StatePair {
             lambda: w.lambda * scale,
-            right: right.vector(&w.y),
+            right,
             left,
         })
         .collect();
