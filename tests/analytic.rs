@@ -79,11 +79,11 @@ fn internal_damping_onset_and_only_forward_goes_unstable() {
     }
 }
 
-/// A disk with Ip = 2·Id on a stiff, (nearly) massless cantilever: the forward tilting branch
-/// rises monotonically with speed, the backward one falls towards zero.
-#[test]
-fn gyroscopic_overhung_disk_branches_split() {
-    let text = r#"
+/// A 10 kg disk (Ip = 0.2, Id = 0.1 kg·m²) on a 0.3 m, nearly massless cantilever shaft
+/// spinning at `ratio` times the reference speed.
+fn overhung_disk(ratio: f64) -> String {
+    format!(
+        r#"
 format = "whirl/1"
 [materials.light]
 E = 2e11
@@ -92,9 +92,10 @@ rho = 1e-3
 [[rotors]]
 name = "overhung"
 material = "light"
+speed_ratio = {ratio}
 stations = [
-  { z = 0.0, name = "root", od = 0.04 },
-  { z = 0.3, name = "tip", disk = { m = 10.0, Ip = 0.2, Id = 0.1 } },
+  {{ z = 0.0, name = "root", od = 0.04 }},
+  {{ z = 0.3, name = "tip", disk = {{ m = 10.0, Ip = 0.2, Id = 0.1 }} }},
 ]
 [[bearings]]
 name = "clamp"
@@ -104,8 +105,15 @@ kyy = 1e12
 kzz = 1e12
 ktilt = 1e12
 ktors = 1e12
-"#;
-    let (model, system) = build(text);
+"#
+    )
+}
+
+/// A disk with Ip = 2·Id on a stiff, (nearly) massless cantilever: the forward tilting branch
+/// rises monotonically with speed, the backward one falls towards zero.
+#[test]
+fn gyroscopic_overhung_disk_branches_split() {
+    let (model, system) = build(&overhung_disk(1.0));
     let speeds: Vec<f64> = (0..=20).map(|i| i as f64 * 250.0).collect();
     let mut fw_top = Vec::new();
     let mut bw_low = Vec::new();
@@ -161,36 +169,9 @@ ktors = 1e12
 /// frequencies, and the same labels, the forward tilt branch still rising towards (Ip/Id)·|Ω|.
 #[test]
 fn whirl_direction_follows_the_spin() {
-    let text = |ratio: f64| {
-        format!(
-            r#"
-format = "whirl/1"
-[materials.light]
-E = 2e11
-nu = 0.3
-rho = 1e-3
-[[rotors]]
-name = "overhung"
-material = "light"
-speed_ratio = {ratio}
-stations = [
-  {{ z = 0.0, name = "root", od = 0.04 }},
-  {{ z = 0.3, name = "tip", disk = {{ m = 10.0, Ip = 0.2, Id = 0.1 }} }},
-]
-[[bearings]]
-name = "clamp"
-node = "root"
-kxx = 1e12
-kyy = 1e12
-kzz = 1e12
-ktilt = 1e12
-ktors = 1e12
-"#
-        )
-    };
     let omega = 3000.0;
     let lateral = |ratio: f64| {
-        let (model, system) = build(&text(ratio));
+        let (model, system) = build(&overhung_disk(ratio));
         let m = modes_at(&model, &system, omega);
         m.modes
             .into_iter()

@@ -797,13 +797,7 @@ pub fn campbell(
     }
     // One frequency scale for the whole sweep, so that state vectors compare across speeds.
     let sm = system.at_speed(speeds[0]);
-    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
-    let (mn, kn) = (fro(&sm.m), fro(&sm.k));
-    let scale = if mn > 0.0 && kn > 0.0 {
-        (kn / mn).sqrt()
-    } else {
-        1.0
-    };
+    let scale = crate::eigen::sparse_frequency_scale(&sm.m, &sm.k);
     let mut sw = Sweep {
         model,
         system,

@@ -124,13 +124,7 @@ fn real_form_roots(
         real_form(a1r, a1i),
         real_form(a0r, &Vec::new()),
     );
-    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
-    let (mn, kn) = (fro(&m2), fro(&k2));
-    let scale = if mn > 0.0 && kn > 0.0 {
-        (kn / mn).sqrt()
-    } else {
-        1.0
-    };
+    let scale = eigen::sparse_frequency_scale(&m2, &k2);
     let pattern = eigen::ShiftPattern::new(&m2, &c2, &k2)?;
     // Each root of P shows once (complex) or twice (real, a double root of the real form), and
     // negative roots come too: start with twice the count and double until enough.
@@ -259,13 +253,7 @@ fn synchronous_roots_sparse(
         let found: Vec<(c64, Vec<c64>)> = if !speed_terms {
             // No rotor term reaches this block: P(Ω) = Q(inΩ), so the roots are the block's
             // own modes, Ω = −iλ/n, those with Im λ ≥ 0 the positive ones.
-            let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
-            let (mn, kn) = (fro(&m), fro(&k));
-            let scale = if mn > 0.0 && kn > 0.0 {
-                (kn / mn).sqrt()
-            } else {
-                1.0
-            };
+            let scale = eigen::sparse_frequency_scale(&m, &k);
             let opts = eigen::SparseOptions {
                 nev: count.min(nb),
                 left: false,
@@ -327,14 +315,7 @@ pub fn critical_speeds_with(
     let mut out: Vec<CriticalSpeed> = Vec::new();
     let base = system.at_speed_bearings_only(0.0);
     // Roots this close to Ω = 0 are rigid-body motions, not resonances.
-    let fro = |a: &Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
-    let (mn, kn) = (fro(&base.m), fro(&base.k));
-    let rigid = 1e-6
-        * if mn > 0.0 && kn > 0.0 {
-            (kn / mn).sqrt()
-        } else {
-            1.0
-        };
+    let rigid = 1e-6 * eigen::sparse_frequency_scale(&base.m, &base.k);
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
     for &order in orders {
         let roots = roots_at(order, 0.0)?;

@@ -65,6 +65,17 @@ pub fn frequency_scale(m: &Mat<f64>, k: &Mat<f64>) -> f64 {
     }
 }
 
+/// [`frequency_scale`] of sparse matrices: s² = ‖K‖_F/‖M‖_F (1 if either vanishes).
+pub fn sparse_frequency_scale(m: &crate::assembly::Sparse, k: &crate::assembly::Sparse) -> f64 {
+    let fro = |a: &crate::assembly::Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (nm, nk) = (fro(m), fro(k));
+    if nm > 0.0 && nk > 0.0 {
+        (nk / nm).sqrt()
+    } else {
+        1.0
+    }
+}
+
 impl Pencil {
     /// Builds the pencil with frequency scale `scale`.
     pub fn new(m: &Mat<f64>, c: &Mat<f64>, k: &Mat<f64>, scale: f64) -> Self {

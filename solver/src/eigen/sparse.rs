@@ -317,11 +317,9 @@ impl Arnoldi {
             return Vec::new();
         }
         let hk = self.h.submatrix(0, 0, k, k).to_owned();
-        let Ok(eig) = hk.eigen() else {
+        let Some((theta, u)) = small_eigen(&hk) else {
             return Vec::new();
         };
-        let (s, u) = (eig.S(), eig.U());
-        let theta: Vec<c64> = (0..k).map(|c| s[c]).collect();
         let mut ys: Vec<Vec<c64>> = (0..k)
             .map(|c| {
                 let y: Vec<c64> = u.col(c).iter().copied().collect();
@@ -366,18 +364,7 @@ impl Arnoldi {
             });
             for _ in 0..2 {
                 lu.solve_in_place_with_conj(Conj::No, y.as_mut());
-                for j in 0..group.len() {
-                    for _ in 0..2 {
-                        for p in 0..j {
-                            let h = y.col(p).adjoint() * y.col(j);
-                            let yj = y.col(j) - y.col(p) * faer::Scale(h);
-                            y.col_mut(j).copy_from(yj);
-                        }
-                    }
-                    let ny = y.col(j).norm_l2().max(1e-300);
-                    let yj = y.col(j) * faer::Scale(c64::new(1.0 / ny, 0.0));
-                    y.col_mut(j).copy_from(yj);
-                }
+                orthonormalise_columns(&mut y);
             }
             for (j, &d) in group.iter().enumerate() {
                 ys[d] = y.col(j).iter().copied().collect();
@@ -485,6 +472,84 @@ impl Arnoldi {
             })
             .collect()
     }
+}
+
+/// Modified Gram–Schmidt, twice, on the columns of `z`; false if a column is not finite or
+/// vanishes.
+fn orthonormalise_columns(z: &mut Mat<c64>) -> bool {
+    for j in 0..z.ncols() {
+        for _ in 0..2 {
+            for p in 0..j {
+                let h = z.col(p).adjoint() * z.col(j);
+                let zj = z.col(j) - z.col(p) * faer::Scale(h);
+                z.col_mut(j).copy_from(zj);
+            }
+        }
+        let nz = z.col(j).norm_l2();
+        if !(nz.is_finite() && nz > 0.0) {
+            return false;
+        }
+        let zj = z.col(j) * faer::Scale(c64::new(1.0 / nz, 0.0));
+        z.col_mut(j).copy_from(zj);
+    }
+    true
+}
+
+/// Eigenvalues and right eigenvectors of a small real matrix. Below a few hundred rows faer's
+/// unblocked Francis QR is several times faster than its default multishift/AED path.
+fn small_eigen(h: &Mat<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd;
+    let n = h.nrows();
+    let mut params = <evd::EvdParams as faer::Auto<f64>>::auto();
+    params.schur.blocking_threshold = usize::MAX;
+    let (mut re, mut im) = (
+        faer::diag::Diag::<f64>::zeros(n),
+        faer::diag::Diag::<f64>::zeros(n),
+    );
+    let mut u = Mat::<f64>::zeros(n, n);
+    let par = faer::Par::Seq;
+    let scratch = evd::evd_scratch::<f64>(
+        n,
+        evd::ComputeEigenvectors::No,
+        evd::ComputeEigenvectors::Yes,
+        par,
+        params.into(),
+    )
+    .or(faer::linalg::temp_mat_scratch::<f64>(n + 8, 8));
+    let mut buf = MemBuffer::try_new(scratch).ok()?;
+    evd::evd_real(
+        h.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        Some(u.as_mut()),
+        par,
+        MemStack::new(&mut buf),
+        params.into(),
+    )
+    .ok()?;
+    let mut theta = vec![c64::new(0.0, 0.0); n];
+    let mut y = Mat::<c64>::zeros(n, n);
+    let mut j = 0;
+    while j < n {
+        if im[j] == 0.0 || j + 1 == n {
+            theta[j] = c64::new(re[j], 0.0);
+            for i in 0..n {
+                y[(i, j)] = c64::new(u[(i, j)], 0.0);
+            }
+            j += 1;
+        } else {
+            theta[j] = c64::new(re[j], im[j]);
+            theta[j + 1] = c64::new(re[j], -im[j]);
+            for i in 0..n {
+                y[(i, j)] = c64::new(u[(i, j)], u[(i, j + 1)]);
+                y[(i, j + 1)] = c64::new(u[(i, j)], -u[(i, j + 1)]);
+            }
+            j += 2;
+        }
+    }
+    Some((theta, y))
 }
 
 /// Eigenvalue candidates from Ritz pairs: λ̂ = σ + 1/θ, upper half plane, finite, not rigid.
@@ -760,20 +825,8 @@ fn left_vectors(
         });
         for _ in 0..2 {
             f.solve_transpose_in_place_with_conj(Conj::No, z.as_mut());
-            for j in 0..z.ncols() {
-                for _ in 0..2 {
-                    for p in 0..j {
-                        let h = z.col(p).adjoint() * z.col(j);
-                        let zj = z.col(j) - z.col(p) * faer::Scale(h);
-                        z.col_mut(j).copy_from(zj);
-                    }
-                }
-                let nz = z.col(j).norm_l2();
-                if !(nz.is_finite() && nz > 0.0) {
-                    return Err(EigenError::NoConvergence);
-                }
-                let zj = z.col(j) * faer::Scale(c64::new(1.0 / nz, 0.0));
-                z.col_mut(j).copy_from(zj);
+            if !orthonormalise_columns(&mut z) {
+                return Err(EigenError::NoConvergence);
             }
         }
         for (j, &lj) in lambdas[start..end].iter().enumerate() {
