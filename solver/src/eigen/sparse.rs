@@ -495,8 +495,9 @@ fn orthonormalise_columns(z: &mut Mat<c64>) -> bool {
     true
 }
 
-/// Eigenvalues and right eigenvectors of a small real matrix. Below a few hundred rows faer's
-/// unblocked Francis QR is several times faster than its default multishift/AED path.
+/// Eigenvalues and right eigenvectors of a small real matrix, by faer's unblocked Francis QR.
+/// Measured here it is about 1.5× faster than the default multishift path at 80 rows and no
+/// faster at 120.
 fn small_eigen(h: &Mat<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd;
