@@ -460,9 +460,19 @@ struct CampbellArgs {
     /// Include the NC2O matrix of every step in the JSON.
     #[arg(long)]
     nc2o: bool,
-    /// Eigensolver: dense or sparse.
-    #[arg(long, default_value = "dense")]
+    /// Eigensolver: dense, sparse, or auto (sparse above 300 DOFs).
+    #[arg(long, default_value = "auto")]
     method: String,
+}
+
+/// `--method auto|dense|sparse`: `None` for auto.
+fn parse_method_or_auto(s: &str) -> Result<Option<analysis::Method>, Failure> {
+    match s {
+        "auto" => Ok(None),
+        m => parse_method(m)
+            .map(Some)
+            .map_err(|_| user(format!("error: --method '{m}': use auto, dense or sparse"))),
+    }
 }
 
 fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
@@ -498,11 +508,17 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
             )));
         }
     };
+    let method = parse_method_or_auto(&a.method)?;
     let (model, system) = load(path)?;
+    let method = method.unwrap_or(if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
+        analysis::Method::Sparse
+    } else {
+        analysis::Method::Dense
+    });
     let opts = analysis::CampbellOptions {
         modes,
         threshold,
-        method: parse_method(&a.method)?,
+        method,
         ..Default::default()
     };
     let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
@@ -614,13 +630,7 @@ fn critical(
 ) -> Result<String, Failure> {
     let orders = parse_orders(orders)?;
     let max = parse_speed(max).map_err(|e| user(format!("error: --max: {e}")))?;
-    let method = match method {
-        "auto" => None,
-        m => Some(
-            parse_method(m)
-                .map_err(|_| user(format!("error: --method '{m}': use auto, dense or sparse")))?,
-        ),
-    };
+    let method = parse_method_or_auto(method)?;
     let count = match modes.parse::<usize>() {
         Ok(n) if n > 0 => n,
         _ => {
