@@ -331,71 +331,7 @@ fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> V
             }
         }
     }
-    match_subspaces(&mut m, n, threshold);
     m
-}
-
-/// Unmatched modes whose shapes rotate inside a small common subspace from one step to the
-/// next (a pair of nearly equal frequency passing from linear to circular whirl as speed splits
-/// it, say): rows and columns left over by the one-to-one matching that overlap (N > 0.1) form
-/// groups; a group with as many rows as columns (at most four) whose rows each hold at least
-/// the threshold within it is matched inside the group.
-fn match_subspaces(m: &mut [Option<usize>], n: &[Vec<f64>], threshold: f64) {
-    let cols = n.first().map_or(0, Vec::len);
-    let mut col_used = vec![false; cols];
-    for j in m.iter().flatten() {
-        col_used[*j] = true;
-    }
-    let mut row_done: Vec<bool> = m.iter().map(Option::is_some).collect();
-    for start in 0..m.len() {
-        if row_done[start] {
-            continue;
-        }
-        // Grow the group: rows and columns linked by an overlap above 0.1.
-        let (mut rows, mut cs) = (vec![start], Vec::<usize>::new());
-        let mut grew = true;
-        while grew && rows.len() <= 4 && cs.len() <= 4 {
-            grew = false;
-            for &i in &rows.clone() {
-                for j in 0..cols {
-                    if !col_used[j] && !cs.contains(&j) && n[i][j] > 0.1 {
-                        cs.push(j);
-                        grew = true;
-                    }
-                }
-            }
-            for &j in &cs.clone() {
-                for (i, done) in row_done.iter().enumerate() {
-                    if !done && !rows.contains(&i) && n[i][j] > 0.1 {
-                        rows.push(i);
-                        grew = true;
-                    }
-                }
-            }
-        }
-        for &i in &rows {
-            row_done[i] = true;
-        }
-        if rows.len() != cs.len() || rows.len() < 2 || rows.len() > 4 {
-            continue;
-        }
-        let holds = rows
-            .iter()
-            .all(|&i| cs.iter().map(|&j| n[i][j]).sum::<f64>() >= threshold);
-        if !holds {
-            continue;
-        }
-        let sub: Vec<Vec<f64>> = rows
-            .iter()
-            .map(|&i| cs.iter().map(|&j| n[i][j]).collect())
-            .collect();
-        for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
-            if let Some(j) = j {
-                m[rows[k]] = Some(cs[j]);
-                col_used[cs[j]] = true;
-            }
-        }
-    }
 }
 
 /// One-to-one matching, largest N first, above the threshold.
