@@ -138,6 +138,15 @@ fn nan_and_infinite_numbers() {
         "finite number",
     );
     expect(&GOOD.replace("z = 1.0", "z = inf"), 8, "finite number");
+    // Finite but absurd: 1e300 N/m would overflow the matrix norms and give wrong modes.
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxx = 1e300\nkyy = 1e6\n[[bearings]]",
+        ),
+        13,
+        "magnitude at most 1e30",
+    );
 }
 
 #[test]

@@ -341,13 +341,18 @@ fn err(path: FieldPath, msg: impl Into<String>) -> ModelError {
     ModelError::new(path, msg)
 }
 
+/// The largest magnitude any number of a model may have. Far beyond any physical input in SI
+/// units (a "rigid" bearing is 1e12–1e15 N/m), it keeps products and norms of the assembled
+/// matrices clear of overflow, which would otherwise give silently wrong modes.
+pub const MAX_MAGNITUDE: f64 = 1e30;
+
 fn finite(path: &FieldPath, v: f64) -> Result<f64, ModelError> {
-    if v.is_finite() {
+    if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
         Ok(v)
     } else {
         Err(err(
             path.clone(),
-            format!("must be a finite number (got {v})"),
+            format!("must be a finite number of magnitude at most 1e30 (got {v:e})"),
         ))
     }
 }
