@@ -355,15 +355,7 @@ fn rotor_in_casing_at_reduced_size() {
     };
     let sparse = modes(&model, &system, 300.0, &opts).unwrap();
     for s in &sparse.modes {
-        let d = dense
-            .modes
-            .iter()
-            .min_by(|a, b| {
-                (a.lambda - s.lambda)
-                    .norm()
-                    .total_cmp(&(b.lambda - s.lambda).norm())
-            })
-            .unwrap();
+        let d = nearest_mode(&dense.modes, s.lambda);
         assert!(
             (s.lambda - d.lambda).norm() < 1e-9 * d.lambda.norm(),
             "{} vs {}",

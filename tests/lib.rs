@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use whirl_solver::analysis::{self, ModeOptions, Modes};
+use whirl_solver::analysis::{self, Mode, ModeOptions, Modes};
 use whirl_solver::assembly::System;
 use whirl_solver::model::{Document, FeModel, load_file, load_str};
 
@@ -93,4 +93,19 @@ pub fn shipped_models() -> Vec<String> {
         .collect();
     names.sort();
     names
+}
+
+/// The mode of `modes` whose eigenvalue lies nearest `lambda`.
+pub fn nearest_mode<'a>(
+    modes: impl IntoIterator<Item = &'a Mode>,
+    lambda: whirl_solver::c64,
+) -> &'a Mode {
+    modes
+        .into_iter()
+        .min_by(|a, b| {
+            (a.lambda - lambda)
+                .norm()
+                .total_cmp(&(b.lambda - lambda).norm())
+        })
+        .expect("at least one mode")
 }

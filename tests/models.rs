@@ -174,14 +174,7 @@ fn sparse_and_dense_agree_on_every_shipped_model() {
                 "{name}: a dense mode nearer than the sparse set was missed"
             );
             for s in &sparse.modes {
-                let d = elastic
-                    .iter()
-                    .min_by(|a, b| {
-                        (a.lambda - s.lambda)
-                            .norm()
-                            .total_cmp(&(b.lambda - s.lambda).norm())
-                    })
-                    .unwrap();
+                let d = nearest_mode(elastic.iter().copied(), s.lambda);
                 let err = (s.lambda - d.lambda).norm() / d.lambda.norm();
                 assert!(
                     err < 1e-9,

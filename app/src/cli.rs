@@ -465,6 +465,16 @@ struct CampbellArgs {
     method: String,
 }
 
+/// A positive whole number given to `flag`.
+fn parse_positive(flag: &str, s: &str) -> Result<usize, Failure> {
+    match s.parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(user(format!(
+            "error: {flag} '{s}' must be a positive whole number"
+        ))),
+    }
+}
+
 /// `--method auto|dense|sparse`: `None` for auto.
 fn parse_method_or_auto(s: &str) -> Result<Option<analysis::Method>, Failure> {
     match s {
@@ -489,15 +499,7 @@ fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
 fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let path = a.model.as_deref();
     let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
-    let modes = match a.modes.parse::<usize>() {
-        Ok(n) if n > 0 => n,
-        _ => {
-            return Err(user(format!(
-                "error: --modes '{}' must be a positive whole number",
-                a.modes
-            )));
-        }
-    };
+    let modes = parse_positive("--modes", &a.modes)?;
     let orders = parse_orders(&a.orders)?;
     let threshold = match a.threshold.parse::<f64>() {
         Ok(t) if t > 0.0 && t <= 1.0 => t,
@@ -631,14 +633,7 @@ fn critical(
     let orders = parse_orders(orders)?;
     let max = parse_speed(max).map_err(|e| user(format!("error: --max: {e}")))?;
     let method = parse_method_or_auto(method)?;
-    let count = match modes.parse::<usize>() {
-        Ok(n) if n > 0 => n,
-        _ => {
-            return Err(user(format!(
-                "error: --modes '{modes}' must be a positive whole number"
-            )));
-        }
-    };
+    let count = parse_positive("--modes", modes)?;
     let (model, system) = load(path)?;
     let opts = analysis::CriticalOptions {
         max_speed: max,
@@ -702,14 +697,7 @@ fn parse_log_range(s: &str) -> Result<Vec<f64>, Failure> {
 
 fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<String, Failure> {
     let ks = parse_log_range(stiffness)?;
-    let count = match modes.parse::<usize>() {
-        Ok(n) if n > 0 => n,
-        _ => {
-            return Err(user(format!(
-                "error: --modes '{modes}' must be a positive whole number"
-            )));
-        }
-    };
+    let count = parse_positive("--modes", modes)?;
     let (model, _) = load(path)?;
     let map = analysis::ucs_map(&model, &ks, count).map_err(solver)?;
     if json {
@@ -735,14 +723,7 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
 
 fn bench(json: bool, runs: &str) -> Result<String, Failure> {
     use whirl_solver::bench;
-    let runs = match runs.parse::<usize>() {
-        Ok(n) if n > 0 => n,
-        _ => {
-            return Err(user(format!(
-                "error: --runs '{runs}' must be a positive whole number"
-            )));
-        }
-    };
+    let runs = parse_positive("--runs", runs)?;
     let build = |doc: &whirl_solver::model::Document| -> Result<(FeModel, System), Failure> {
         let model = FeModel::from_document(doc).map_err(|e| solver(e.to_string()))?;
         let system = System::assemble(&model);

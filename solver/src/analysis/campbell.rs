@@ -11,7 +11,7 @@
 use faer::c64;
 
 use super::modes::{
-    Method, Mode, ModeOptions, SolveError, SparseCache, Whirl, classify, modes_cached,
+    Method, Mode, ModeOptions, SolveError, SparseCache, Whirl, classify, modes_with_matrices,
 };
 use crate::assembly::{Sparse, System};
 use crate::model::FeModel;
@@ -383,7 +383,8 @@ fn solve_step(
     speed: f64,
     cache: &mut SparseCache,
 ) -> Result<Step, SolveError> {
-    let r = modes_cached(model, system, speed, mode_opts, cache)?;
+    let sm = system.at_speed(speed);
+    let r = modes_with_matrices(model, system, &sm, mode_opts, cache)?;
     let modes: Vec<Mode> = r
         .modes
         .into_iter()
@@ -393,7 +394,7 @@ fn solve_step(
     let curve = vec![None; modes.len()];
     Ok(Step {
         speed,
-        m: system.at_speed(speed).m,
+        m: sm.m,
         modes,
         curve,
     })

@@ -142,7 +142,7 @@ fn real_form_roots(
             let i = c64::new(0.0, 1.0);
             let a: Vec<c64> = (0..nb).map(|r| p.right[r] + i * p.right[nb + r]).collect();
             let b: Vec<c64> = (0..nb).map(|r| p.right[r] - i * p.right[nb + r]).collect();
-            let norm = |v: &[c64]| v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            let norm = eigen::vec_norm;
             let (root, q) = if norm(&a) >= norm(&b) {
                 (p.lambda, a)
             } else {

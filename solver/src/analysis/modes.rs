@@ -429,26 +429,33 @@ pub fn modes_cached(
     if !omega_ref.is_finite() {
         return Err(SolveError::BadSpeed(omega_ref));
     }
+    modes_with_matrices(model, system, &system.at_speed(omega_ref), opts, cache)
+}
+
+/// [`modes_cached`] with the system matrices already assembled at the speed (a sweep keeps
+/// them for the NC2O of the step).
+pub(crate) fn modes_with_matrices(
+    model: &FeModel,
+    system: &System,
+    sm: &SpeedMatrices,
+    opts: &ModeOptions,
+    cache: &mut SparseCache,
+) -> Result<Modes, SolveError> {
     let n = system.dofs.n();
     if n == 0 {
         return Err(SolveError::NoDofs);
     }
-    let sm = system.at_speed(omega_ref);
+    let omega_ref = sm.omega_ref;
     let mut out: Vec<Mode> = Vec::new();
     let k_norm = sparse_norm(&sm.k).max(f64::MIN_POSITIVE);
-    let scale = opts.scale.unwrap_or_else(|| {
-        let mn = sparse_norm(&sm.m);
-        if mn > 0.0 && k_norm > f64::MIN_POSITIVE {
-            (k_norm / mn).sqrt()
-        } else {
-            1.0
-        }
-    });
+    let scale = opts
+        .scale
+        .unwrap_or_else(|| eigen::sparse_frequency_scale(&sm.m, &sm.k));
     if opts.method == Method::Sparse {
         let nev = opts.count.unwrap_or(12).min(n);
-        for p in sparse_pairs(system, &sm, scale, nev, cache)? {
+        for p in sparse_pairs(system, sm, scale, nev, cache)? {
             let q: Vec<c64> = p.right[..n].to_vec();
-            out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
+            out.push(make_mode(model, system, sm, p, q, k_norm, opts));
         }
     } else {
         if n > eigen::MAX_DENSE_DOFS {
@@ -460,7 +467,7 @@ pub fn modes_cached(
         let rigid_tol = 1e-6 * scale;
         for p in pairs.into_iter().filter(|p| p.lambda.norm() > rigid_tol) {
             let q: Vec<c64> = p.right[..n].to_vec();
-            out.push(make_mode(model, system, &sm, p, q, k_norm, opts));
+            out.push(make_mode(model, system, sm, p, q, k_norm, opts));
         }
         for (q, right, left) in rigid_body_modes(&m, &k, rigid_tol) {
             let p = StatePair {
@@ -468,7 +475,7 @@ pub fn modes_cached(
                 right,
                 left,
             };
-            let mut mode = make_mode(model, system, &sm, p, q, k_norm, opts);
+            let mut mode = make_mode(model, system, sm, p, q, k_norm, opts);
             mode.rigid_body = true;
             out.push(mode);
         }
@@ -480,7 +487,7 @@ pub fn modes_cached(
     Ok(Modes {
         omega_ref,
         modes: out,
-        clamped_bearings: sm.clamped_bearings,
+        clamped_bearings: sm.clamped_bearings.clone(),
         scale,
     })
 }

@@ -65,6 +65,11 @@ pub fn frequency_scale(m: &Mat<f64>, k: &Mat<f64>) -> f64 {
     }
 }
 
+/// The 2-norm of a complex vector.
+pub fn vec_norm(v: &[c64]) -> f64 {
+    v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt()
+}
+
 /// [`frequency_scale`] of sparse matrices: s² = ‖K‖_F/‖M‖_F (1 if either vanishes).
 pub fn sparse_frequency_scale(m: &crate::assembly::Sparse, k: &crate::assembly::Sparse) -> f64 {
     let fro = |a: &crate::assembly::Sparse| a.val().iter().map(|v| v * v).sum::<f64>().sqrt();

@@ -323,12 +323,7 @@ impl Arnoldi {
         let mut ys: Vec<Vec<c64>> = (0..k)
             .map(|c| {
                 let y: Vec<c64> = u.col(c).iter().copied().collect();
-                let ny = y
-                    .iter()
-                    .map(|z| z.norm_sqr())
-                    .sum::<f64>()
-                    .sqrt()
-                    .max(1e-300);
+                let ny = super::vec_norm(&y).max(1e-300);
                 y.iter().map(|z| *z / ny).collect()
             })
             .collect();
@@ -595,12 +590,7 @@ fn start_block(len: usize, count: usize, warm: Option<&[Vec<c64>]>) -> Vec<Col<f
                         (1.3 + (j + b) as f64).sin(),
                         (0.7 * (j + 2 * b) as f64).cos(),
                     );
-                    let nx = x
-                        .iter()
-                        .map(|z| z.norm_sqr())
-                        .sum::<f64>()
-                        .sqrt()
-                        .max(1e-300);
+                    let nx = super::vec_norm(x).max(1e-300);
                     for i in 0..len {
                         acc[i] += (a * x[i].re + c * x[i].im) / nx;
                     }
