@@ -48,23 +48,14 @@ impl Default for SparseOptions {
     }
 }
 
-/// y += s·A x (or s·Aᵀ x).
-fn spmv(a: &Sparse, x: &[f64], transpose: bool, out: &mut [f64], s: f64) {
+/// y += s·A x.
+fn spmv(a: &Sparse, x: &[f64], out: &mut [f64], s: f64) {
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
     for j in 0..a.ncols() {
-        let range = cp[j]..cp[j + 1];
-        if transpose {
-            let mut acc = 0.0;
-            for p in range {
-                acc += v[p] * x[ri[p]];
-            }
-            out[j] += s * acc;
-        } else {
-            let xj = s * x[j];
-            if xj != 0.0 {
-                for p in range {
-                    out[ri[p]] += v[p] * xj;
-                }
+        let xj = s * x[j];
+        if xj != 0.0 {
+            for p in cp[j]..cp[j + 1] {
+                out[ri[p]] += v[p] * xj;
             }
         }
     }
@@ -197,9 +188,9 @@ impl Operator<'_> {
             .try_as_col_major_mut()
             .expect("contiguous")
             .as_slice_mut();
-        spmv(self.m, x2, false, r, -1.0);
-        spmv(self.c, x1, false, r, -self.c_scale);
-        spmv(self.m, x1, false, r, -s);
+        spmv(self.m, x2, r, -1.0);
+        spmv(self.c, x1, r, -self.c_scale);
+        spmv(self.m, x1, r, -s);
         self.lu
             .solve_in_place_with_conj(Conj::No, self.rhs.as_mut());
         let r = self
@@ -768,16 +759,12 @@ pub fn sparse_eigenpairs(
     Ok(pairs)
 }
 
-/// Complex y += s·A x (or s·Aᵀ x) for a real A.
-fn spmv_c(a: &Sparse, x: &[c64], transpose: bool, out: &mut [c64], s: c64) {
+/// Complex y += s·Aᵀx for a real A.
+fn spmv_t(a: &Sparse, x: &[c64], out: &mut [c64], s: c64) {
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
     for j in 0..a.ncols() {
         for p in cp[j]..cp[j + 1] {
-            if transpose {
-                out[j] += s * x[ri[p]] * v[p];
-            } else {
-                out[ri[p]] += s * x[j] * v[p];
-            }
+            out[j] += s * x[ri[p]] * v[p];
         }
     }
 }
@@ -823,8 +810,8 @@ fn left_vectors(
         for (j, &lj) in lambdas[start..end].iter().enumerate() {
             let z2: Vec<c64> = z.col(j).iter().copied().collect();
             let mut z1 = vec![c64::new(0.0, 0.0); n];
-            spmv_c(m, &z2, true, &mut z1, lj);
-            spmv_c(c, &z2, true, &mut z1, one * cs);
+            spmv_t(m, &z2, &mut z1, lj);
+            spmv_t(c, &z2, &mut z1, one * cs);
             z1.extend(z2);
             out.push(z1.into_iter().map(|v| v.conj()).collect());
         }
