@@ -7,14 +7,15 @@ use clap::{Parser, Subcommand};
 use serde_json::{Value, json};
 use whirl_solver::analysis::{self, ModeOptions, Modes};
 use whirl_solver::assembly::System;
-use whirl_solver::model::{FeModel, load_file, load_str};
+use whirl_solver::model::{Document, FeModel, load_file, load_str};
 use whirl_solver::units::{SpeedUnit, parse_speed, parse_speed_range};
 
 /// Whirl: rotordynamics — complex modes, whirl, critical speeds.
 #[derive(Parser)]
 #[command(name = "whirl", version, about)]
 struct Cli {
-    /// Without a command: the modes of the built-in Friswell 5.9.1 rotor at 4000 rpm.
+    /// Without a command: the workbench on the built-in Friswell 5.9.1 rotor (the default views
+    /// as PNG files in `whirl-views/` when there is no display).
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -93,6 +94,13 @@ enum Command {
         #[arg(long, default_value = "5")]
         runs: String,
     },
+    /// Opens the workbench window on a model.
+    App {
+        /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+        model: Option<PathBuf>,
+    },
+    /// Renders a view off-screen (no window needed) to a PNG, or an animated GIF of the whirl.
+    Render(RenderArgs),
     /// Static deflection under gravity and the bearing reactions.
     Static {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -101,6 +109,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Arguments of `whirl render`.
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
+    model: Option<PathBuf>,
+    /// What to draw: mode, campbell, nc2o, stability, table or app (the whole window).
+    #[arg(long, default_value = "app")]
+    view: String,
+    /// Speed of the mode shown, with a unit (default: 0 rpm, or the Campbell's first speed).
+    #[arg(long)]
+    speed: Option<String>,
+    /// Index of the mode shown at that speed (default: the first forward mode).
+    #[arg(long)]
+    mode: Option<String>,
+    /// Animation phase as a fraction of a whirl period, 0 to 1.
+    #[arg(long, default_value = "0")]
+    phase: String,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720")]
+    size: String,
+    /// With a .gif output: the number of frames of one whirl period.
+    #[arg(long)]
+    frames: Option<String>,
+    /// Top speed of the Campbell sweep, with a unit.
+    #[arg(long, default_value = "10000rpm")]
+    max: String,
+    /// Output file (.png, or .gif with --frames).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 /// A failure with its exit status.
@@ -132,15 +171,10 @@ pub fn run() -> ExitCode {
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
-    let command = cli.command.unwrap_or(Command::Modes {
-        model: None,
-        speed: "4000rpm".into(),
-        count: "12".into(),
-        json: false,
-        unit: "rad/s".into(),
-        method: "dense".into(),
-    });
+    let command = cli.command.unwrap_or(Command::App { model: None });
     let result = match command {
+        Command::App { model } => open_app(model.as_deref()),
+        Command::Render(args) => render(&args),
         Command::Check { model } => check(model.as_deref()),
         Command::Modes {
             model,
@@ -182,6 +216,193 @@ pub fn run() -> ExitCode {
         }
     }
 }
+
+fn read_doc(path: Option<&Path>) -> Result<Document, Failure> {
+    match path {
+        Some(p) => load_file(p).map(|(d, _)| d),
+        None => load_str(DEFAULT_MODEL, DEFAULT_NAME).map(|(d, _)| d),
+    }
+    .map_err(|e| user(e.to_string()))
+}
+
+fn open_app(path: Option<&Path>) -> Result<String, Failure> {
+    let doc = read_doc(path)?;
+    let headless = std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty());
+    if !headless {
+        match crate::app::run_window(doc.clone(), path.map(Path::to_owned)) {
+            Ok(()) => return Ok(String::new()),
+            Err(e) => eprintln!("whirl: cannot open a window ({e})"),
+        }
+    } else {
+        eprintln!(
+            "whirl: no display (DISPLAY is not set): rendering the default views off-screen instead"
+        );
+    }
+    let dir = PathBuf::from("whirl-views");
+    std::fs::create_dir_all(&dir).map_err(|e| user(format!("error: {}: {e}", dir.display())))?;
+    let mut req = crate::render::Request::new(doc);
+    let mut out = String::new();
+    for view in ["app", "mode", "campbell", "stability", "nc2o"] {
+        req.view = crate::app::View::parse(view).expect("known view");
+        let file = dir.join(format!("{view}.png"));
+        let note = crate::render::render_file(&req, &file).map_err(user)?;
+        out += &format!("wrote {} ({note})\n", file.display());
+    }
+    Ok(out.trim_end().to_owned())
+}
+
+fn render(a: &RenderArgs) -> Result<String, Failure> {
+    let doc = read_doc(a.model.as_deref())?;
+    let mut req = crate::render::Request::new(doc);
+    req.view = crate::app::View::parse(&a.view).ok_or_else(|| {
+        user(format!(
+            "error: --view '{}': expected mode, campbell, nc2o, stability, table or app",
+            a.view
+        ))
+    })?;
+    if let Some(s) = &a.speed {
+        req.speed = Some(parse_speed(s).map_err(|e| user(format!("error: --speed: {e}")))?);
+    }
+    if let Some(m) = &a.mode {
+        req.mode = Some(m.trim().parse::<usize>().map_err(|_| {
+            user(format!(
+                "error: --mode '{m}': expected a mode index (0, 1, ...)"
+            ))
+        })?);
+    }
+    req.phase = a
+        .phase
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|p| p.is_finite() && (0.0..=1.0).contains(p))
+        .ok_or_else(|| {
+            user(format!(
+                "error: --phase '{}': expected a number from 0 to 1",
+                a.phase
+            ))
+        })?;
+    req.size = parse_size(&a.size)?;
+    req.max_speed = parse_speed(&a.max).map_err(|e| user(format!("error: --max: {e}")))?;
+    if req.max_speed.is_nan() || req.max_speed <= 0.0 {
+        return Err(user(format!(
+            "error: --max '{}': must be above zero",
+            a.max
+        )));
+    }
+    let gif = a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    if let Some(f) = &a.frames {
+        let n = parse_positive("--frames", f)?;
+        if n > 600 {
+            return Err(user(format!("error: --frames {n}: at most 600")));
+        }
+        if !gif {
+            return Err(user("error: --frames needs a .gif output file"));
+        }
+        req.frames = Some(n);
+    } else if gif {
+        req.frames = Some(32);
+    }
+    crate::render::render_file(&req, &a.out)
+        .map(|note| format!("wrote {} ({note})", a.out.display()))
+        .map_err(|e| Failure {
+            code: 1,
+            message: format!("error: {e}"),
+        })
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], Failure> {
+    let bad = || {
+        user(format!(
+            "error: --size '{s}': expected WIDTHxHEIGHT, e.g. 1280x720, each 16 to 8192"
+        ))
+    };
+    let (w, h) = s.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok([w, h])
+}
+
+/// The Campbell JSON of the CLI contract (also what the app exports).
+pub fn campbell_json(
+    c: &analysis::Campbell,
+    crossings: &[analysis::OrderCrossing],
+    onsets: &[analysis::Onset],
+    nc2o: bool,
+) -> Value {
+    let curves: Vec<Value> = c
+        .curves
+        .iter()
+        .map(|cu| {
+            let points: Vec<Value> = cu
+                .points
+                .iter()
+                .map(|p| json!({"speed_rad_s": p.speed, "wd_rad_s": p.wd, "zeta": p.zeta, "log_dec": p.log_dec, "whirl": p.whirl.as_str()}))
+                .collect();
+            json!({"id": cu.id, "points": points})
+        })
+        .collect();
+    let events: Vec<Value> = c
+        .events
+        .iter()
+        .map(|e| json!({"step": e.step, "kind": e.kind.as_str(), "curves": e.curves}))
+        .collect();
+    let crit: Vec<Value> = crossings
+        .iter()
+        .map(|x| json!({"order": x.order, "speed_rad_s": x.speed, "curve": x.curve, "whirl": x.whirl.as_str()}))
+        .collect();
+    let ons: Vec<Value> = onsets
+        .iter()
+        .map(|o| json!({"curve": o.curve, "speed_rad_s": o.speed}))
+        .collect();
+    let mut v = json!({"speeds_rad_s": c.speeds, "curves": curves, "events": events, "critical_speeds": crit, "instability_onsets": ons});
+    if nc2o {
+        v["nc2o"] = json!(c.nc2o.iter().map(|s| s.matrix.clone()).collect::<Vec<_>>());
+    }
+    v
+}
+
+/// The example models shipped in `assets/models`, embedded (the app's Examples menu).
+pub const SHIPPED_MODELS: &[(&str, &str)] = &[
+    (
+        "friswell_5_9_1.toml",
+        include_str!("../../assets/models/friswell_5_9_1.toml"),
+    ),
+    (
+        "friswell_5_9_5.toml",
+        include_str!("../../assets/models/friswell_5_9_5.toml"),
+    ),
+    (
+        "friswell_5_9_9.toml",
+        include_str!("../../assets/models/friswell_5_9_9.toml"),
+    ),
+    (
+        "jeffcott.toml",
+        include_str!("../../assets/models/jeffcott.toml"),
+    ),
+    (
+        "jeffcott_internal_damping.toml",
+        include_str!("../../assets/models/jeffcott_internal_damping.toml"),
+    ),
+    (
+        "flexible_pedestals.toml",
+        include_str!("../../assets/models/flexible_pedestals.toml"),
+    ),
+    (
+        "pedestal_veering.toml",
+        include_str!("../../assets/models/pedestal_veering.toml"),
+    ),
+    (
+        "two_rotor_gearbox.toml",
+        include_str!("../../assets/models/two_rotor_gearbox.toml"),
+    ),
+];
 
 /// The model used when none is named: Friswell et al. (2010) example 5.9.1.
 pub const DEFAULT_MODEL: &str = include_str!("../../assets/models/friswell_5_9_1.toml");
@@ -540,36 +761,7 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
             .map_err(|e| user(format!("error: --csv {}: {e}", file.display())))?;
     }
     if a.json {
-        let curves: Vec<Value> = c
-            .curves
-            .iter()
-            .map(|cu| {
-                let points: Vec<Value> = cu
-                    .points
-                    .iter()
-                    .map(|p| json!({"speed_rad_s": p.speed, "wd_rad_s": p.wd, "zeta": p.zeta, "log_dec": p.log_dec, "whirl": p.whirl.as_str()}))
-                    .collect();
-                json!({"id": cu.id, "points": points})
-            })
-            .collect();
-        let events: Vec<Value> = c
-            .events
-            .iter()
-            .map(|e| json!({"step": e.step, "kind": e.kind.as_str(), "curves": e.curves}))
-            .collect();
-        let crit: Vec<Value> = crossings
-            .iter()
-            .map(|x| json!({"order": x.order, "speed_rad_s": x.speed, "curve": x.curve, "whirl": x.whirl.as_str()}))
-            .collect();
-        let ons: Vec<Value> = onsets
-            .iter()
-            .map(|o| json!({"curve": o.curve, "speed_rad_s": o.speed}))
-            .collect();
-        let mut v = json!({"speeds_rad_s": c.speeds, "curves": curves, "events": events, "critical_speeds": crit, "instability_onsets": ons});
-        if a.nc2o {
-            v["nc2o"] = json!(c.nc2o.iter().map(|s| s.matrix.clone()).collect::<Vec<_>>());
-        }
-        return Ok(v.to_string());
+        return Ok(campbell_json(&c, &crossings, &onsets, a.nc2o).to_string());
     }
     let rpm = |w: f64| SpeedUnit::Rpm.from_rad_s(w);
     let mut out = format!(

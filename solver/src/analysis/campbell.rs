@@ -8,6 +8,9 @@
 //! isotropic rotor at rest) have no unique eigenvectors: such a cluster is matched as a
 //! subspace, its basis rotated onto the next speed's vectors before N is formed.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
 use faer::c64;
 
 use super::modes::{
@@ -31,6 +34,36 @@ pub struct CampbellOptions {
     pub method: Method,
     /// Worker threads for the speeds of the list (0: all cores).
     pub threads: usize,
+    /// Progress and cancel flag shared with whoever waits for the sweep (a UI).
+    pub control: Option<SweepControl>,
+}
+
+/// Progress of a running sweep and a flag that stops it, shared between threads.
+#[derive(Debug, Clone, Default)]
+pub struct SweepControl {
+    cancel: Arc<AtomicBool>,
+    done: Arc<AtomicUsize>,
+    total: Arc<AtomicUsize>,
+}
+
+impl SweepControl {
+    /// Asks the sweep to stop; it returns [`CampbellError::Cancelled`] soon after.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether [`SweepControl::cancel`] was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// Speeds of the list tracked so far, and their number.
+    pub fn progress(&self) -> (usize, usize) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
 }
 
 impl Default for CampbellOptions {
@@ -42,6 +75,7 @@ impl Default for CampbellOptions {
             margin: 4,
             method: Method::Dense,
             threads: 0,
+            control: None,
         }
     }
 }
@@ -157,6 +191,9 @@ pub enum CampbellError {
     /// An option out of range.
     #[error("{0}")]
     Option(String),
+    /// Stopped through [`SweepControl::cancel`].
+    #[error("the sweep was cancelled")]
+    Cancelled,
     /// From the solver.
     #[error(transparent)]
     Solve(#[from] SolveError),
@@ -316,18 +353,18 @@ fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> V
                 )
             })
             .max_by(|x, y| x.0.total_cmp(&y.0));
-        if let Some((overlap, gb)) = best {
-            if overlap >= threshold {
-                for &i in ga {
-                    m[i] = None;
-                }
-                let sub: Vec<Vec<f64>> = ga
-                    .iter()
-                    .map(|&i| gb.iter().map(|&j| n[i][j]).collect())
-                    .collect();
-                for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
-                    m[ga[k]] = j.map(|j| gb[j]);
-                }
+        if let Some((overlap, gb)) = best
+            && overlap >= threshold
+        {
+            for &i in ga {
+                m[i] = None;
+            }
+            let sub: Vec<Vec<f64>> = ga
+                .iter()
+                .map(|&i| gb.iter().map(|&j| n[i][j]).collect())
+                .collect();
+            for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
+                m[ga[k]] = j.map(|j| gb[j]);
             }
         }
     }
@@ -770,6 +807,9 @@ pub fn campbell(
     let first_step = solve_step(model, system, &mode_opts, window, speeds[0], &mut sw.cache)?;
     sw.solved.insert(speeds[0].to_bits(), first_step);
     let seed = sw.cache.clone();
+    let control = opts.control.clone().unwrap_or_default();
+    control.total.store(speeds.len(), Ordering::Relaxed);
+    control.done.store(0, Ordering::Relaxed);
     std::thread::scope(|scope| -> Result<(), CampbellError> {
         let mut inbox = Vec::with_capacity(threads);
         for t in 0..threads {
@@ -777,10 +817,14 @@ pub fn campbell(
             inbox.push(rx);
             let mo = &mode_opts;
             let mut cache = seed.clone();
+            let control = &control;
             scope.spawn(move || {
                 for &s in speeds.iter().skip(t).step_by(threads) {
                     if s == speeds[0] {
                         continue;
+                    }
+                    if control.is_cancelled() {
+                        break;
                     }
                     let r = solve_step(model, system, mo, window, s, &mut cache);
                     let failed = r.is_err();
@@ -791,6 +835,9 @@ pub fn campbell(
             });
         }
         for (i, &s) in speeds.iter().enumerate() {
+            if control.is_cancelled() {
+                return Err(CampbellError::Cancelled);
+            }
             if i > 0 {
                 let st = inbox[i % threads].recv().unwrap_or_else(|_| {
                     Err(SolveError::Unsupported("a solver thread stopped".into()))
@@ -807,6 +854,7 @@ pub fn campbell(
             } else {
                 sw.advance(s, 0)?;
             }
+            control.done.store(i + 1, Ordering::Relaxed);
         }
         Ok(())
     })?;
@@ -889,15 +937,15 @@ pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
         for q in &curve.points {
             if q.zeta > MARGINAL {
                 last_stable = Some(q);
-            } else if q.zeta < -MARGINAL {
-                if let Some(p) = last_stable {
-                    let t = -p.sigma / (q.sigma - p.sigma);
-                    out.push(Onset {
-                        curve: curve.id,
-                        speed: p.speed + t * (q.speed - p.speed),
-                    });
-                    break;
-                }
+            } else if q.zeta < -MARGINAL
+                && let Some(p) = last_stable
+            {
+                let t = -p.sigma / (q.sigma - p.sigma);
+                out.push(Onset {
+                    curve: curve.id,
+                    speed: p.speed + t * (q.speed - p.speed),
+                });
+                break;
             }
         }
     }

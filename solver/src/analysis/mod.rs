@@ -8,7 +8,7 @@ pub mod summary;
 
 pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
-    OrderCrossing, campbell, instability_onsets, nc2o_matrix, order_crossings,
+    OrderCrossing, SweepControl, campbell, instability_onsets, nc2o_matrix, order_crossings,
 };
 pub use critical::{
     AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, UcsMap, critical_speeds,

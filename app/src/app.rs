@@ -1,0 +1,1376 @@
+//! The workbench: model editor, background solver, 3D whirl view, Campbell, stability and NC2O
+//! views and the mode table, in one egui UI that the window, the off-screen renderer and the
+//! tests all drive through [`WhirlApp::ui`].
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, channel};
+use std::time::{Duration, Instant};
+
+use egui::{Color32, Key, KeyboardShortcut, Modifiers, RichText, Ui};
+use whirl_solver::analysis::Mode;
+use whirl_solver::model::{Document, ModelError, load_str, parse_document};
+use whirl_solver::units::SpeedUnit;
+
+use crate::editor::{Editor, fmt_num};
+use crate::gpu::{Camera, SceneCallback};
+use crate::plots::{self, CampbellStyle, unit_label};
+use crate::scene::{self, SceneOptions, palette};
+use crate::worker::{Job, ModesAt, Reply, Settings, Sweep, Worker};
+
+use crate::cli::DEFAULT_MODEL;
+
+/// Speed the modes are first shown at: 4000 rpm, where the forward and backward modes of the
+/// built-in model are well apart.
+pub const DEFAULT_MODE_SPEED: f64 = 4000.0 * std::f64::consts::PI / 30.0;
+
+/// The built-in model's display name.
+pub const DEFAULT_NAME: &str = "friswell_5_9_1.toml (built in)";
+
+/// The views the window shows, each of which renders on its own too.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// The 3D whirl animation of the selected mode.
+    Mode,
+    /// The Campbell diagram.
+    Campbell,
+    /// The NC2O matrix of a step.
+    Nc2o,
+    /// Log dec against speed.
+    Stability,
+    /// The mode table.
+    Table,
+    /// The whole window.
+    App,
+}
+
+impl View {
+    /// From its command-line name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "mode" => View::Mode,
+            "campbell" => View::Campbell,
+            "nc2o" => View::Nc2o,
+            "stability" => View::Stability,
+            "table" => View::Table,
+            "app" => View::App,
+            _ => return None,
+        })
+    }
+}
+
+/// The selected mode: a point of a Campbell curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Selection {
+    /// Curve id.
+    pub curve: usize,
+    /// Point index on the curve.
+    pub point: usize,
+}
+
+/// Animation state of the 3D view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Animation {
+    /// Running.
+    pub playing: bool,
+    /// Phase θ, rad.
+    pub phase: f64,
+    /// Whirl periods per second shown.
+    pub rate: f64,
+    /// Largest deflection as a fraction of the model length.
+    pub amplitude: f64,
+    /// Draw the orbits.
+    pub orbits: bool,
+    /// Draw the undeformed shape.
+    pub ghost: bool,
+}
+
+impl Default for Animation {
+    fn default() -> Self {
+        Self {
+            playing: true,
+            phase: 0.0,
+            rate: 0.5,
+            amplitude: 0.12,
+            orbits: true,
+            ghost: true,
+        }
+    }
+}
+
+/// Files picked in a dialog (dialogs run on their own thread).
+enum Picked {
+    Open(PathBuf),
+    SaveAs(PathBuf),
+    Export(PathBuf, ExportKind),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ExportKind {
+    CampbellCsv,
+    CampbellJson,
+    ModesCsv,
+}
+
+/// The whole application state.
+pub struct WhirlApp {
+    /// The model being edited.
+    pub doc: Document,
+    /// Where it was loaded from.
+    pub path: Option<PathBuf>,
+    /// The document as last saved or loaded.
+    saved: Document,
+    undo: Vec<Document>,
+    redo: Vec<Document>,
+    editing: bool,
+    /// What to solve.
+    pub settings: Settings,
+    worker: Worker,
+    next_id: u64,
+    sweep_id: u64,
+    modes_id: u64,
+    /// The last good sweep (kept while the model is invalid).
+    pub sweep: Option<Arc<Sweep>>,
+    /// The last modes at the selected speed.
+    pub modes: Option<Arc<ModesAt>>,
+    /// The error of the last build.
+    pub model_error: Option<ModelError>,
+    /// The error of the last solve.
+    pub solve_error: Option<String>,
+    /// The selected Campbell point.
+    pub selection: Option<Selection>,
+    /// Speed the modes are shown at, rad/s.
+    pub mode_speed: f64,
+    /// Index into the modes of the selected one.
+    pub selected_mode: usize,
+    /// Display unit.
+    pub unit: SpeedUnit,
+    /// Animation.
+    pub anim: Animation,
+    /// Camera of the 3D view.
+    pub camera: Camera,
+    /// Campbell colouring.
+    pub by_log_dec: bool,
+    /// NC2O step shown.
+    pub nc2o_step: usize,
+    /// Operating speed range, rad/s.
+    pub operating: Option<(f64, f64)>,
+    /// Recently opened files.
+    pub recent: Vec<PathBuf>,
+    /// Recovery file written after edits.
+    pub autosave: Option<PathBuf>,
+    last_autosave: Option<Instant>,
+    /// Frames drawn so far.
+    pub frames: u64,
+    /// A slow-solve delay given to every sweep (tests; demos).
+    pub solve_delay: Duration,
+    /// Last status line.
+    pub status: String,
+    confirm_discard: Option<PathBuf>,
+    dialogs: Option<Receiver<Picked>>,
+    screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
+    right_tab: View,
+    last_time: Option<f64>,
+    scene_cache: Option<(u64, Arc<scene::Mesh>)>,
+}
+
+/// Fonts and style every context of the app uses (window, off-screen, tests).
+pub fn setup_context(ctx: &egui::Context) {
+    ctx.set_theme(egui::Theme::Light);
+    ctx.all_styles_mut(|s| {
+        s.spacing.item_spacing = egui::vec2(6.0, 4.0);
+    });
+}
+
+impl WhirlApp {
+    /// The app on a parsed document; `repaint` wakes the UI when a solve finishes.
+    pub fn new(doc: Document, path: Option<PathBuf>, repaint: Arc<dyn Fn() + Send + Sync>) -> Self {
+        let mut app = Self {
+            saved: doc.clone(),
+            doc,
+            path,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            editing: false,
+            settings: Settings::default(),
+            worker: Worker::start(repaint),
+            next_id: 0,
+            sweep_id: 0,
+            modes_id: 0,
+            sweep: None,
+            modes: None,
+            model_error: None,
+            solve_error: None,
+            selection: None,
+            mode_speed: DEFAULT_MODE_SPEED,
+            selected_mode: 0,
+            unit: SpeedUnit::Rpm,
+            anim: Animation::default(),
+            camera: Camera::default(),
+            by_log_dec: false,
+            nc2o_step: 0,
+            operating: None,
+            recent: Vec::new(),
+            autosave: None,
+            last_autosave: None,
+            frames: 0,
+            solve_delay: Duration::ZERO,
+            status: String::new(),
+            confirm_discard: None,
+            dialogs: None,
+            screenshots: None,
+            right_tab: View::Stability,
+            last_time: None,
+            scene_cache: None,
+        };
+        app.resolve();
+        app
+    }
+
+    /// The app on the built-in model.
+    pub fn with_default_model(repaint: Arc<dyn Fn() + Send + Sync>) -> Self {
+        let doc = parse_document(DEFAULT_MODEL, DEFAULT_NAME).expect("the built-in model parses");
+        Self::new(doc, None, repaint)
+    }
+
+    /// Starts a new sweep and modes solve of the current document.
+    pub fn resolve(&mut self) {
+        self.next_id += 1;
+        self.sweep_id = self.next_id;
+        self.worker.submit(Job::Sweep {
+            id: self.sweep_id,
+            doc: Box::new(self.doc.clone()),
+            settings: self.settings.clone(),
+            delay: self.solve_delay,
+        });
+        self.request_modes();
+    }
+
+    fn request_modes(&mut self) {
+        self.next_id += 1;
+        self.modes_id = self.next_id;
+        self.worker.submit(Job::Modes {
+            id: self.modes_id,
+            doc: Box::new(self.doc.clone()),
+            speed: self.mode_speed,
+            count: self.settings.modes.max(8),
+        });
+    }
+
+    /// Blocks until the solver thread has answered everything (never called by the UI itself:
+    /// for the off-screen renderer and tests).
+    pub fn wait_for_solver(&mut self, timeout: Duration) {
+        let replies = self.worker.wait_idle(timeout);
+        for r in replies {
+            self.accept(r);
+        }
+    }
+
+    /// Whether a solve is queued or running.
+    pub fn solving(&self) -> bool {
+        self.worker.busy().is_some()
+    }
+
+    fn accept(&mut self, r: Reply) {
+        match r {
+            Reply::Sweep(s) if s.id == self.sweep_id => {
+                self.model_error = None;
+                self.solve_error = None;
+                self.status = format!(
+                    "solved {} speeds × {} curves in {:.0} ms",
+                    s.campbell.speeds.len(),
+                    s.campbell.curves.len(),
+                    s.elapsed.as_secs_f64() * 1e3
+                );
+                self.nc2o_step = self.nc2o_step.min(s.campbell.nc2o.len().saturating_sub(1));
+                if let Some(sel) = self.selection
+                    && s.campbell
+                        .curves
+                        .get(sel.curve)
+                        .and_then(|c| c.points.get(sel.point))
+                        .is_none()
+                {
+                    self.selection = None;
+                }
+                self.sweep = Some(Arc::new(*s));
+            }
+            Reply::Modes(m) if m.id == self.modes_id => {
+                self.modes = Some(Arc::new(*m));
+                self.scene_cache = None;
+                self.pick_selected_mode();
+            }
+            Reply::Invalid { id, error } if id == self.sweep_id || id == self.modes_id => {
+                self.status = format!("model error: {error}");
+                self.model_error = Some(error);
+            }
+            Reply::Failed { id, message }
+                if id == self.sweep_id && message != "superseded" && message != "cancelled" =>
+            {
+                self.status = format!("solve failed: {message}");
+                self.solve_error = Some(message);
+            }
+            Reply::Failed { id, message } if id == self.sweep_id && message == "cancelled" => {
+                self.status = "sweep cancelled".into();
+            }
+            _ => {}
+        }
+    }
+
+    /// With a Campbell point selected, the mode at that speed nearest to its frequency.
+    fn pick_selected_mode(&mut self) {
+        let (Some(sel), Some(sw), Some(m)) = (self.selection, &self.sweep, &self.modes) else {
+            if let Some(m) = &self.modes {
+                self.selected_mode = self
+                    .selected_mode
+                    .min(m.modes.modes.len().saturating_sub(1));
+                if self.selection.is_none() && self.frames == 0 {
+                    self.selected_mode = first_forward(&m.modes.modes);
+                }
+            }
+            return;
+        };
+        let Some(pt) = sw
+            .campbell
+            .curves
+            .get(sel.curve)
+            .and_then(|c| c.points.get(sel.point))
+        else {
+            return;
+        };
+        if (m.modes.omega_ref - pt.speed).abs() > 1e-9 * pt.speed.abs().max(1.0) {
+            return;
+        }
+        let best = m
+            .modes
+            .modes
+            .iter()
+            .enumerate()
+            .filter(|(_, md)| !md.rigid_body)
+            .min_by(|a, b| {
+                let da = (a.1.wd - pt.wd).abs()
+                    + if a.1.whirl == pt.whirl {
+                        0.0
+                    } else {
+                        1e-6 * pt.wd
+                    };
+                let db = (b.1.wd - pt.wd).abs()
+                    + if b.1.whirl == pt.whirl {
+                        0.0
+                    } else {
+                        1e-6 * pt.wd
+                    };
+                da.total_cmp(&db)
+            })
+            .map(|(i, _)| i);
+        if let Some(i) = best {
+            self.selected_mode = i;
+        }
+    }
+
+    /// Selects a Campbell point: the 3D view then animates that mode at that speed.
+    pub fn select(&mut self, curve: usize, point: usize) {
+        let Some(pt) = self
+            .sweep
+            .as_ref()
+            .and_then(|s| s.campbell.curves.get(curve))
+            .and_then(|c| c.points.get(point))
+            .cloned()
+        else {
+            return;
+        };
+        self.selection = Some(Selection { curve, point });
+        if let Some(sw) = &self.sweep {
+            // The NC2O view follows: the step that ends at this point.
+            if let Some(k) = sw.campbell.nc2o.iter().position(|s| s.step == pt.step) {
+                self.nc2o_step = k;
+            }
+        }
+        self.mode_speed = pt.speed;
+        self.request_modes();
+    }
+
+    /// The mode the 3D view animates.
+    pub fn current_mode(&self) -> Option<&Mode> {
+        self.modes.as_ref()?.modes.modes.get(self.selected_mode)
+    }
+
+    /// Opens a model file; errors name the file, line and field.
+    pub fn open(&mut self, path: &Path) {
+        match std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: {e}", path.display()))
+            .and_then(|text| {
+                let name = path.display().to_string();
+                load_str(&text, &name)
+                    .map(|(doc, _)| doc)
+                    .map_err(|e| e.to_string())
+            }) {
+            Ok(doc) => {
+                self.push_undo();
+                self.doc = doc.clone();
+                self.saved = doc;
+                self.path = Some(path.to_owned());
+                self.recent.retain(|p| p != path);
+                self.recent.insert(0, path.to_owned());
+                self.recent.truncate(8);
+                self.selection = None;
+                self.mode_speed = DEFAULT_MODE_SPEED;
+                self.camera = Camera::default();
+                self.status = format!("opened {}", path.display());
+                self.resolve();
+            }
+            Err(e) => {
+                self.status = format!("could not open: {e}");
+                self.solve_error = Some(e);
+            }
+        }
+    }
+
+    /// Saves to `path` (TOML, `whirl/1`).
+    pub fn save_to(&mut self, path: &Path) -> Result<(), String> {
+        let text = toml::to_string_pretty(&self.doc).map_err(|e| e.to_string())?;
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        self.saved = self.doc.clone();
+        self.path = Some(path.to_owned());
+        self.status = format!("saved {}", path.display());
+        Ok(())
+    }
+
+    /// Unsaved changes?
+    pub fn dirty(&self) -> bool {
+        self.doc != self.saved
+    }
+
+    fn push_undo(&mut self) {
+        self.undo.push(self.doc.clone());
+        if self.undo.len() > 200 {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+    }
+
+    /// Undo the last edit.
+    pub fn undo(&mut self) {
+        if let Some(d) = self.undo.pop() {
+            self.redo.push(std::mem::replace(&mut self.doc, d));
+            self.resolve();
+        }
+    }
+
+    /// Redo.
+    pub fn redo(&mut self) {
+        if let Some(d) = self.redo.pop() {
+            self.undo.push(std::mem::replace(&mut self.doc, d));
+            self.resolve();
+        }
+    }
+
+    fn autosave_now(&mut self) {
+        let Some(p) = &self.autosave else { return };
+        if let Ok(text) = toml::to_string_pretty(&self.doc) {
+            let _ = std::fs::write(p, text);
+        }
+        self.last_autosave = Some(Instant::now());
+    }
+
+    fn shortcuts(&mut self, ui: &Ui) {
+        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+        let save = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
+        let open = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
+        // The longer shortcut first: Ctrl+Shift+Z also matches Ctrl+Z.
+        if ui.input_mut(|i| i.consume_shortcut(&redo)) {
+            self.redo();
+        } else if ui.input_mut(|i| i.consume_shortcut(&undo)) {
+            self.undo();
+        }
+        if ui.input_mut(|i| i.consume_shortcut(&save)) {
+            self.save();
+        }
+        if ui.input_mut(|i| i.consume_shortcut(&open)) {
+            self.dialog_open();
+        }
+        let typing = ui.memory(|m| m.focused().is_some());
+        if !typing {
+            if ui.input(|i| i.key_pressed(Key::Space)) {
+                self.anim.playing = !self.anim.playing;
+            }
+            if ui.input(|i| i.key_pressed(Key::Home)) {
+                self.camera = Camera::default();
+            }
+            for (k, unit) in [
+                (Key::Num1, SpeedUnit::Rpm),
+                (Key::Num2, SpeedUnit::Hz),
+                (Key::Num3, SpeedUnit::RadPerS),
+            ] {
+                if ui.input(|i| i.key_pressed(k)) {
+                    self.unit = unit;
+                }
+            }
+            if ui.input(|i| i.key_pressed(Key::N)) {
+                self.right_tab = if self.right_tab == View::Nc2o {
+                    View::Stability
+                } else {
+                    View::Nc2o
+                };
+            }
+        }
+    }
+
+    fn save(&mut self) {
+        match self.path.clone() {
+            Some(p) => {
+                if let Err(e) = self.save_to(&p) {
+                    self.status = format!("could not save: {e}");
+                }
+            }
+            None => self.dialog_save_as(),
+        }
+    }
+
+    fn dialog_open(&mut self) {
+        let (tx, rx) = channel();
+        self.dialogs = Some(rx);
+        std::thread::spawn(move || {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Whirl model", &["toml"])
+                .pick_file()
+            {
+                let _ = tx.send(Picked::Open(p));
+            }
+        });
+    }
+
+    fn dialog_save_as(&mut self) {
+        let (tx, rx) = channel();
+        self.dialogs = Some(rx);
+        std::thread::spawn(move || {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("Whirl model", &["toml"])
+                .set_file_name("model.toml")
+                .save_file()
+            {
+                let _ = tx.send(Picked::SaveAs(p));
+            }
+        });
+    }
+
+    fn dialog_export(&mut self, kind: ExportKind) {
+        let (tx, rx) = channel();
+        self.dialogs = Some(rx);
+        let (name, ext) = match kind {
+            ExportKind::CampbellCsv => ("campbell.csv", "csv"),
+            ExportKind::CampbellJson => ("campbell.json", "json"),
+            ExportKind::ModesCsv => ("modes.csv", "csv"),
+        };
+        std::thread::spawn(move || {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter(ext, &[ext])
+                .set_file_name(name)
+                .save_file()
+            {
+                let _ = tx.send(Picked::Export(p, kind));
+            }
+        });
+    }
+
+    fn save_screenshots(&mut self) {
+        let Some(img) = self.screenshots.as_ref().and_then(|rx| rx.try_recv().ok()) else {
+            return;
+        };
+        self.screenshots = None;
+        let path = PathBuf::from(format!("whirl-screenshot-{}.png", self.frames));
+        let r = image::RgbaImage::from_raw(
+            img.size[0] as u32,
+            img.size[1] as u32,
+            img.as_raw().to_vec(),
+        )
+        .ok_or_else(|| "bad screenshot".to_owned())
+        .and_then(|i| i.save(&path).map_err(|e| e.to_string()));
+        self.status = match r {
+            Ok(()) => format!("screenshot saved to {}", path.display()),
+            Err(e) => format!("screenshot failed: {e}"),
+        };
+    }
+
+    fn poll_dialogs(&mut self) {
+        let Some(rx) = &self.dialogs else { return };
+        let Ok(p) = rx.try_recv() else { return };
+        self.dialogs = None;
+        match p {
+            Picked::Open(p) => {
+                if self.dirty() {
+                    self.confirm_discard = Some(p);
+                } else {
+                    self.open(&p);
+                }
+            }
+            Picked::SaveAs(p) => {
+                if let Err(e) = self.save_to(&p) {
+                    self.status = format!("could not save: {e}");
+                }
+            }
+            Picked::Export(p, kind) => {
+                let r = self
+                    .export(kind)
+                    .and_then(|t| std::fs::write(&p, t).map_err(|e| e.to_string()));
+                self.status = match r {
+                    Ok(()) => format!("exported {}", p.display()),
+                    Err(e) => format!("export failed: {e}"),
+                };
+            }
+        }
+    }
+
+    fn export(&self, kind: ExportKind) -> Result<String, String> {
+        match kind {
+            ExportKind::CampbellCsv | ExportKind::CampbellJson => {
+                let s = self.sweep.as_ref().ok_or("no Campbell diagram yet")?;
+                if kind == ExportKind::CampbellCsv {
+                    let mut out = String::from("curve,speed_rad_s,wd_rad_s,zeta,log_dec,whirl\n");
+                    for c in &s.campbell.curves {
+                        for p in &c.points {
+                            out += &format!(
+                                "{},{},{},{},{},{}\n",
+                                c.id, p.speed, p.wd, p.zeta, p.log_dec, p.whirl
+                            );
+                        }
+                    }
+                    Ok(out)
+                } else {
+                    Ok(
+                        crate::cli::campbell_json(&s.campbell, &s.crossings, &s.onsets, false)
+                            .to_string(),
+                    )
+                }
+            }
+            ExportKind::ModesCsv => {
+                let m = self.modes.as_ref().ok_or("no modes yet")?;
+                let mut out = String::from(
+                    "index,speed_rad_s,wd_rad_s,wn_rad_s,zeta,log_dec,whirl,residual\n",
+                );
+                for (i, md) in m.modes.modes.iter().enumerate() {
+                    out += &format!(
+                        "{i},{},{},{},{},{},{},{:e}\n",
+                        m.modes.omega_ref, md.wd, md.wn, md.zeta, md.log_dec, md.whirl, md.residual
+                    );
+                }
+                Ok(out)
+            }
+        }
+    }
+
+    /// One frame of the whole window.
+    pub fn ui(&mut self, ui: &mut Ui) {
+        self.frames += 1;
+        for r in self.worker.poll() {
+            self.accept(r);
+        }
+        self.poll_dialogs();
+        self.shortcuts(ui);
+        self.dropped_files(ui);
+        let before = self.doc.clone();
+
+        egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::left("editor")
+            .resizable(true)
+            .default_size(360.0)
+            .max_size(520.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.analysis_settings(ui);
+                    ui.separator();
+                    Editor {
+                        error: self.model_error.as_ref(),
+                    }
+                    .show(ui, &mut self.doc);
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            let full = ui.available_rect_before_wrap();
+            let split_x = full.left() + full.width() * 0.6;
+            let split_y = full.top() + full.height() * 0.52;
+            let quad = |x0: f32, y0: f32, x1: f32, y1: f32| {
+                egui::Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1)).shrink(3.0)
+            };
+            let place = |ui: &mut Ui, r: egui::Rect, f: &mut dyn FnMut(&mut Ui)| {
+                ui.scope_builder(egui::UiBuilder::new().max_rect(r), |ui| {
+                    ui.set_clip_rect(r);
+                    f(ui)
+                });
+            };
+            place(
+                ui,
+                quad(full.left(), full.top(), split_x, split_y),
+                &mut |ui| self.view_mode(ui),
+            );
+            place(
+                ui,
+                quad(split_x, full.top(), full.right(), split_y),
+                &mut |ui| {
+                    egui::ScrollArea::both()
+                        .id_salt("table")
+                        .show(ui, |ui| self.view_table(ui));
+                },
+            );
+            place(
+                ui,
+                quad(full.left(), split_y, split_x, full.bottom()),
+                &mut |ui| self.view_campbell(ui),
+            );
+            place(
+                ui,
+                quad(split_x, split_y, full.right(), full.bottom()),
+                &mut |ui| {
+                    ui.horizontal(|ui| {
+                        ui.selectable_value(&mut self.right_tab, View::Stability, "Stability");
+                        ui.selectable_value(&mut self.right_tab, View::Nc2o, "NC2O  (N)");
+                    });
+                    match self.right_tab {
+                        View::Nc2o => self.view_nc2o(ui),
+                        _ => self.view_stability(ui),
+                    }
+                },
+            );
+        });
+        self.discard_prompt(ui);
+
+        // Edits: one undo step per gesture (a drag or a focused text field), then a new solve.
+        let gesture = ui.input(|i| i.pointer.any_down()) || ui.memory(|m| m.focused().is_some());
+        if self.doc != before {
+            if !self.editing {
+                self.undo.push(before);
+                self.redo.clear();
+            }
+            self.editing = gesture;
+            self.resolve();
+            if self
+                .last_autosave
+                .is_none_or(|t| t.elapsed() > Duration::from_secs(5))
+            {
+                self.autosave_now();
+            }
+        } else if !gesture {
+            self.editing = false;
+        }
+        if self.solving() || self.anim.playing {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    fn dropped_files(&mut self, ui: &Ui) {
+        let dropped: Vec<PathBuf> = ui.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_owned())
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        });
+        if let Some(p) = dropped.first() {
+            if self.dirty() {
+                self.confirm_discard = Some(p.clone());
+            } else {
+                self.open(p);
+            }
+        }
+    }
+
+    fn discard_prompt(&mut self, ui: &mut Ui) {
+        let Some(p) = self.confirm_discard.clone() else {
+            return;
+        };
+        let mut choice = None;
+        egui::Window::new("Unsaved changes")
+            .collapsible(false)
+            .resizable(false)
+            .show(ui.ctx(), |ui| {
+                ui.label(format!(
+                    "Discard the unsaved changes and open {}?",
+                    p.display()
+                ));
+                ui.horizontal(|ui| {
+                    if ui.button("Discard and open").clicked() {
+                        choice = Some(true);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        choice = Some(false);
+                    }
+                });
+            });
+        match choice {
+            Some(true) => {
+                self.confirm_discard = None;
+                self.open(&p);
+            }
+            Some(false) => self.confirm_discard = None,
+            None => {}
+        }
+    }
+
+    fn menu(&mut self, ui: &mut Ui) {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui.button("Open…  (Ctrl+O)").clicked() {
+                    self.dialog_open();
+                }
+                if ui.button("Save  (Ctrl+S)").clicked() {
+                    self.save();
+                }
+                if ui.button("Save as…").clicked() {
+                    self.dialog_save_as();
+                }
+                ui.menu_button("Recent", |ui| {
+                    if self.recent.is_empty() {
+                        ui.label("none yet");
+                    }
+                    for p in self.recent.clone() {
+                        if ui.button(p.display().to_string()).clicked() {
+                            self.open(&p);
+                        }
+                    }
+                });
+                ui.menu_button("Examples", |ui| {
+                    for (name, text) in crate::cli::SHIPPED_MODELS {
+                        if ui.button(*name).clicked() {
+                            match parse_document(text, name) {
+                                Ok(doc) => {
+                                    self.push_undo();
+                                    self.doc = doc.clone();
+                                    self.saved = doc;
+                                    self.path = None;
+                                    self.selection = None;
+                                    self.mode_speed = DEFAULT_MODE_SPEED;
+                                    self.camera = Camera::default();
+                                    self.resolve();
+                                }
+                                Err(e) => self.status = e.to_string(),
+                            }
+                        }
+                    }
+                });
+                ui.separator();
+                if ui.button("Export Campbell (CSV)…").clicked() {
+                    self.dialog_export(ExportKind::CampbellCsv);
+                }
+                if ui.button("Export Campbell (JSON)…").clicked() {
+                    self.dialog_export(ExportKind::CampbellJson);
+                }
+                if ui.button("Export modes (CSV)…").clicked() {
+                    self.dialog_export(ExportKind::ModesCsv);
+                }
+                if ui.button("Screenshot (PNG)").clicked() {
+                    let (tx, rx) = channel();
+                    self.screenshots = Some(rx);
+                    ui.ctx()
+                        .send_viewport_cmd(egui::ViewportCommand::Screenshot(
+                            egui::ScreenshotCallback::new(move |img| {
+                                let _ = tx.send(img);
+                            }),
+                        ));
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                if ui
+                    .add_enabled(!self.undo.is_empty(), egui::Button::new("Undo  (Ctrl+Z)"))
+                    .clicked()
+                {
+                    self.undo();
+                }
+                if ui
+                    .add_enabled(
+                        !self.redo.is_empty(),
+                        egui::Button::new("Redo  (Ctrl+Shift+Z)"),
+                    )
+                    .clicked()
+                {
+                    self.redo();
+                }
+            });
+            ui.menu_button("View", |ui| {
+                ui.label("Units (1 / 2 / 3)");
+                ui.radio_value(&mut self.unit, SpeedUnit::Rpm, "rpm");
+                ui.radio_value(&mut self.unit, SpeedUnit::Hz, "Hz");
+                ui.radio_value(&mut self.unit, SpeedUnit::RadPerS, "rad/s");
+                ui.separator();
+                ui.checkbox(&mut self.by_log_dec, "Colour curves by log dec");
+                ui.checkbox(&mut self.anim.orbits, "Orbits");
+                ui.checkbox(&mut self.anim.ghost, "Undeformed shape");
+                if ui.button("Reset camera  (Home)").clicked() {
+                    self.camera = Camera::default();
+                }
+            });
+            ui.separator();
+            let name = self
+                .path
+                .as_ref()
+                .map_or(DEFAULT_NAME.to_owned(), |p| p.display().to_string());
+            ui.label(format!("{}{}", name, if self.dirty() { " •" } else { "" }));
+        });
+    }
+
+    fn status_bar(&mut self, ui: &mut Ui) {
+        ui.horizontal(|ui| {
+            if self.solving() {
+                let (done, total) = self.worker.progress();
+                let f = if total > 0 {
+                    done as f32 / total as f32
+                } else {
+                    0.0
+                };
+                ui.add(
+                    egui::ProgressBar::new(f)
+                        .desired_width(160.0)
+                        .text(format!("{done}/{total} speeds")),
+                );
+                if ui.button("Cancel").clicked() {
+                    self.worker.cancel();
+                }
+            }
+            ui.label(&self.status);
+        });
+    }
+
+    fn analysis_settings(&mut self, ui: &mut Ui) {
+        ui.heading("Analysis");
+        let u = self.unit;
+        let mut top = u.from_rad_s(self.settings.speeds.last().copied().unwrap_or(0.0));
+        let mut n = self.settings.speeds.len();
+        let mut modes = self.settings.modes;
+        let old = (top, n, modes);
+        egui::Grid::new("analysis").show(ui, |ui| {
+            ui.label("Top speed");
+            ui.add(
+                egui::DragValue::new(&mut top)
+                    .speed(10.0)
+                    .range(1.0..=1e7)
+                    .suffix(format!(" {}", unit_label(u))),
+            );
+            ui.end_row();
+            ui.label("Speeds");
+            ui.add(egui::DragValue::new(&mut n).range(2..=2001).speed(0.5));
+            ui.end_row();
+            ui.label("Tracked modes");
+            ui.add(egui::DragValue::new(&mut modes).range(1..=60).speed(0.2));
+            ui.end_row();
+            ui.label("Operating range");
+            ui.horizontal(|ui| {
+                let mut on = self.operating.is_some();
+                ui.checkbox(&mut on, "");
+                if on {
+                    let t = self.settings.speeds.last().copied().unwrap_or(1.0);
+                    let (a, b) = self.operating.unwrap_or((0.6 * t, 0.8 * t));
+                    let (mut au, mut bu) = (u.from_rad_s(a), u.from_rad_s(b));
+                    ui.add(egui::DragValue::new(&mut au).speed(10.0));
+                    ui.add(
+                        egui::DragValue::new(&mut bu)
+                            .speed(10.0)
+                            .suffix(format!(" {}", unit_label(u))),
+                    );
+                    self.operating = Some((u.to_rad_s(au), u.to_rad_s(bu)));
+                } else {
+                    self.operating = None;
+                }
+            });
+            ui.end_row();
+        });
+        if (top, n, modes) != old {
+            let top = u.to_rad_s(top);
+            let n = n.max(2);
+            self.settings.speeds = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
+            self.settings.modes = modes.max(1);
+            self.resolve();
+        }
+    }
+
+    /// The 3D view with its controls.
+    pub fn view_mode(&mut self, ui: &mut Ui) {
+        let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
+        let now = ui.input(|i| i.time);
+        if self.anim.playing && self.last_time.is_some() {
+            self.anim.phase = (self.anim.phase + std::f64::consts::TAU * self.anim.rate * dt)
+                % std::f64::consts::TAU;
+        }
+        self.last_time = Some(now);
+        ui.horizontal_wrapped(|ui| {
+            ui.spacing_mut().slider_width = 70.0;
+            let label = self.mode_label();
+            let list: Vec<String> = self
+                .modes
+                .as_ref()
+                .map(|m| {
+                    m.modes
+                        .modes
+                        .iter()
+                        .enumerate()
+                        .map(|(i, md)| self.mode_line(i, md))
+                        .collect()
+                })
+                .unwrap_or_default();
+            egui::ComboBox::from_id_salt("mode select")
+                .selected_text(label)
+                .width(220.0)
+                .show_ui(ui, |ui| {
+                    for (i, l) in list.iter().enumerate() {
+                        ui.selectable_value(&mut self.selected_mode, i, l);
+                    }
+                });
+            let play = if self.anim.playing { "Pause" } else { "Play" };
+            if ui
+                .button(play)
+                .on_hover_text("Play / pause (Space)")
+                .clicked()
+            {
+                self.anim.playing = !self.anim.playing;
+            }
+            ui.add(egui::Slider::new(&mut self.anim.amplitude, 0.0..=0.5).text("amplitude"));
+            ui.add(
+                egui::Slider::new(&mut self.anim.rate, 0.05..=3.0)
+                    .logarithmic(true)
+                    .text("speed"),
+            );
+            if ui
+                .button("Reset view")
+                .on_hover_text("Reset camera (Home)")
+                .clicked()
+            {
+                self.camera = Camera::default();
+            }
+        });
+        let (rect, response) =
+            ui.allocate_exact_size(plots::fill_size(ui), egui::Sense::click_and_drag());
+        if response.dragged_by(egui::PointerButton::Primary) {
+            let d = response.drag_delta();
+            self.camera.rotate(d.x, d.y);
+        }
+        if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+        {
+            let d = response.drag_delta();
+            self.camera.pan_by(d.x, d.y, rect.height());
+        }
+        if response.hovered() {
+            let s = ui.input(|i| i.smooth_scroll_delta.y);
+            if s != 0.0 {
+                self.camera.zoom_by(s);
+            }
+        }
+        let mesh = self.mesh();
+        let ppp = ui.ctx().pixels_per_point();
+        if let Some(mesh) = mesh {
+            let cb = SceneCallback {
+                view: 0,
+                mesh,
+                camera: self.camera,
+                size: [
+                    (rect.width() * ppp).round() as u32,
+                    (rect.height() * ppp).round() as u32,
+                ],
+            };
+            ui.painter()
+                .add(eframe::egui_wgpu::Callback::new_paint_callback(rect, cb));
+        }
+        // Legend.
+        let p = ui.painter_at(rect);
+        let mut y = rect.top() + 8.0;
+        for (name, c) in [
+            ("forward whirl", palette::FORWARD),
+            ("backward whirl", palette::BACKWARD),
+            ("straight line (no sense)", palette::LINEAR),
+        ] {
+            p.line_segment(
+                [
+                    egui::pos2(rect.left() + 8.0, y + 6.0),
+                    egui::pos2(rect.left() + 26.0, y + 6.0),
+                ],
+                egui::Stroke::new(3.0, palette::egui(c)),
+            );
+            p.text(
+                egui::pos2(rect.left() + 32.0, y + 6.0),
+                egui::Align2::LEFT_CENTER,
+                name,
+                egui::FontId::proportional(11.0),
+                Color32::from_gray(40),
+            );
+            y += 15.0;
+        }
+        if let Some(m) = self.current_mode() {
+            p.text(
+                rect.left_bottom() + egui::vec2(8.0, -8.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!(
+                    "{} at {:.0} {}: {:.2} {} · ζ {:.4}",
+                    m.whirl,
+                    self.unit.from_rad_s(self.mode_speed),
+                    unit_label(self.unit),
+                    self.unit.from_rad_s(m.wd),
+                    if self.unit == SpeedUnit::Rpm {
+                        "cpm"
+                    } else {
+                        unit_label(self.unit)
+                    },
+                    m.zeta
+                ),
+                egui::FontId::proportional(13.0),
+                Color32::from_gray(30),
+            );
+        }
+        response.on_hover_text("Drag: rotate · right-drag: pan · scroll: zoom · Home: reset");
+    }
+
+    fn mesh(&mut self) -> Option<Arc<scene::Mesh>> {
+        let m = self.modes.as_ref()?;
+        let key = {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            self.selected_mode.hash(&mut h);
+            self.anim.phase.to_bits().hash(&mut h);
+            self.anim.amplitude.to_bits().hash(&mut h);
+            self.anim.orbits.hash(&mut h);
+            self.anim.ghost.hash(&mut h);
+            h.finish()
+        };
+        if let Some((k, mesh)) = &self.scene_cache
+            && *k == key
+        {
+            return Some(mesh.clone());
+        }
+        let opts = SceneOptions {
+            phase: self.anim.phase,
+            amplitude: self.anim.amplitude,
+            orbits: self.anim.orbits,
+            ghost: self.anim.ghost,
+        };
+        let mesh = Arc::new(scene::build(
+            &m.model,
+            m.modes.modes.get(self.selected_mode),
+            &opts,
+        ));
+        self.scene_cache = Some((key, mesh.clone()));
+        Some(mesh)
+    }
+
+    fn mode_line(&self, i: usize, md: &Mode) -> String {
+        let fu = if self.unit == SpeedUnit::Rpm {
+            "cpm"
+        } else {
+            unit_label(self.unit)
+        };
+        format!(
+            "{i}: {} {:.2} {fu}, ζ {:.4}",
+            md.whirl,
+            self.unit.from_rad_s(md.wd),
+            md.zeta
+        )
+    }
+
+    fn mode_label(&self) -> String {
+        match self.current_mode() {
+            Some(m) => self.mode_line(self.selected_mode, m),
+            None => "no mode".into(),
+        }
+    }
+
+    /// The Campbell diagram with its toolbar.
+    pub fn view_campbell(&mut self, ui: &mut Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label("Units:");
+            ui.selectable_value(&mut self.unit, SpeedUnit::Rpm, "rpm");
+            ui.selectable_value(&mut self.unit, SpeedUnit::Hz, "Hz");
+            ui.selectable_value(&mut self.unit, SpeedUnit::RadPerS, "rad/s");
+            ui.separator();
+            ui.checkbox(&mut self.by_log_dec, "colour by log dec");
+            if let Some(s) = &self.sweep {
+                ui.separator();
+                let crit: Vec<String> = s
+                    .criticals
+                    .iter()
+                    .filter(|c| c.order == 1.0)
+                    .take(4)
+                    .map(|c| format!("{:.0}", self.unit.from_rad_s(c.speed)))
+                    .collect();
+                ui.label(format!(
+                    "1X critical: {} {}",
+                    crit.join(", "),
+                    unit_label(self.unit)
+                ));
+            }
+        });
+        let Some(sweep) = self.sweep.clone() else {
+            ui.label("Solving…");
+            return;
+        };
+        let style = CampbellStyle {
+            unit: self.unit,
+            by_log_dec: self.by_log_dec,
+            operating: self.operating,
+            selected: self.selection.map(|s| (s.curve, s.point)),
+        };
+        if let Some((c, i)) = plots::campbell(ui, &sweep, &style) {
+            self.select(c, i);
+        }
+    }
+
+    /// Log dec against speed.
+    pub fn view_stability(&mut self, ui: &mut Ui) {
+        match self.sweep.clone() {
+            Some(s) => plots::stability(ui, &s, self.unit),
+            None => {
+                ui.label("Solving…");
+            }
+        }
+    }
+
+    /// The NC2O matrix of the selected step, with a step slider.
+    pub fn view_nc2o(&mut self, ui: &mut Ui) {
+        let Some(s) = self.sweep.clone() else {
+            ui.label("Solving…");
+            return;
+        };
+        let n = s.campbell.nc2o.len();
+        if n > 0 {
+            ui.add(egui::Slider::new(&mut self.nc2o_step, 0..=n - 1).text("step"));
+        }
+        plots::nc2o(ui, &s, self.nc2o_step, self.unit);
+    }
+
+    /// The mode table at the selected speed.
+    pub fn view_table(&mut self, ui: &mut Ui) {
+        let Some(m) = self.modes.clone() else {
+            ui.label("Solving…");
+            return;
+        };
+        let u = self.unit;
+        let fu = if u == SpeedUnit::Rpm {
+            "cpm"
+        } else {
+            unit_label(u)
+        };
+        ui.label(
+            RichText::new(format!(
+                "Modes at {:.0} {}",
+                u.from_rad_s(m.modes.omega_ref),
+                unit_label(u)
+            ))
+            .strong(),
+        );
+        egui::Grid::new("mode table").striped(true).show(ui, |ui| {
+            let rotor_names: Vec<String> = m.model.rotors.iter().map(|r| r.name.clone()).collect();
+            let mut heads = vec![
+                "#".to_owned(),
+                format!("ω_d ({fu})"),
+                "ζ".into(),
+                "log dec".into(),
+                "whirl".into(),
+            ];
+            heads.extend(rotor_names.iter().map(|n| format!("E {n}")));
+            heads.extend(["E stator".into(), "residual".into()]);
+            for h in heads {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for (i, md) in m.modes.modes.iter().enumerate() {
+                let selected = i == self.selected_mode;
+                if ui.selectable_label(selected, i.to_string()).clicked() {
+                    self.selected_mode = i;
+                    self.scene_cache = None;
+                }
+                ui.label(format!("{:.3}", u.from_rad_s(md.wd)));
+                ui.label(format!("{:.5}", md.zeta));
+                ui.label(format!("{:.4}", md.log_dec));
+                ui.colored_label(plots::whirl_color(md.whirl), md.whirl.as_str());
+                for e in &md.energy.rotors {
+                    ui.label(format!("{:.0} %", 100.0 * e));
+                }
+                ui.label(format!("{:.0} %", 100.0 * md.energy.stator));
+                ui.label(format!("{:.1e}", md.residual));
+                ui.end_row();
+            }
+        });
+        if let Some(e) = &self.solve_error {
+            ui.colored_label(Color32::RED, e);
+        }
+        let _ = fmt_num;
+    }
+
+    /// Draws one view alone (the off-screen renderer), with the same code as the window.
+    pub fn show_view(&mut self, ui: &mut Ui, view: View) {
+        match view {
+            View::App => self.ui(ui),
+            _ => {
+                egui::CentralPanel::default().show(ui, |ui| match view {
+                    View::Mode => self.view_mode(ui),
+                    View::Campbell => self.view_campbell(ui),
+                    View::Nc2o => self.view_nc2o(ui),
+                    View::Stability => self.view_stability(ui),
+                    View::Table => self.view_table(ui),
+                    View::App => {}
+                });
+            }
+        }
+    }
+}
+
+/// The first forward-whirling mode (what the app animates on start), else the first elastic one.
+pub fn first_forward(modes: &[Mode]) -> usize {
+    modes
+        .iter()
+        .position(|m| !m.rigid_body && matches!(m.whirl, whirl_solver::analysis::Whirl::Fw))
+        .or_else(|| modes.iter().position(|m| !m.rigid_body))
+        .unwrap_or(0)
+}
+
+/// eframe's wrapper: the app plus its autosave on exit.
+pub struct WindowApp(pub WhirlApp);
+
+impl eframe::App for WindowApp {
+    fn ui(&mut self, ui: &mut Ui, _frame: &mut eframe::Frame) {
+        self.0.save_screenshots();
+        self.0.ui(ui);
+    }
+
+    fn on_exit(&mut self) {
+        if self.0.dirty() {
+            self.0.autosave_now();
+        }
+    }
+}
+
+/// The recovery file next to the user's data.
+pub fn recovery_path() -> PathBuf {
+    let base = std::env::var_os("XDG_STATE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/state")))
+        .unwrap_or_else(std::env::temp_dir);
+    base.join("whirl").join("recovery.toml")
+}
+
+/// Opens the window on `doc`. Returns an error when no window can be made (no display).
+pub fn run_window(doc: Document, path: Option<PathBuf>) -> Result<(), String> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("Whirl")
+            .with_inner_size([1400.0, 860.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "Whirl",
+        options,
+        Box::new(move |cc| {
+            setup_context(&cc.egui_ctx);
+            if let Some(rs) = &cc.wgpu_render_state {
+                crate::gpu::SceneRenderer::install(rs, 1);
+            }
+            let ctx = cc.egui_ctx.clone();
+            let mut app = WhirlApp::new(doc, path, Arc::new(move || ctx.request_repaint()));
+            let rec = recovery_path();
+            if let Some(dir) = rec.parent() {
+                let _ = std::fs::create_dir_all(dir);
+            }
+            app.autosave = Some(rec);
+            Ok(Box::new(WindowApp(app)))
+        }),
+    )
+    .map_err(|e| e.to_string())
+}

@@ -1,0 +1,580 @@
+//! The model editor: the `whirl/1` document as editable tables and forms, units shown, the
+//! build error shown next to the field it names.
+//!
+//! Every widget edits the [`Document`] in place; the app compares it with the previous frame's
+//! copy to record undo steps and start a new solve.
+
+use egui::{Color32, DragValue, RichText, Ui};
+use whirl_solver::model::document::{
+    BearingSpec, Coef, DiskBody, MaterialSpec, RotorSpec, StationSpec, UnbalanceSpec,
+};
+use whirl_solver::model::{Document, ModelError};
+
+/// The editor's view of the last build error.
+pub struct Editor<'a> {
+    /// The error of the last build, if any.
+    pub error: Option<&'a ModelError>,
+}
+
+impl Editor<'_> {
+    fn error_at(&self, path: &str) -> Option<&str> {
+        self.error
+            .filter(|e| e.path.to_string() == path)
+            .map(|e| e.message.as_str())
+    }
+
+    fn error_under(&self, prefix: &str) -> Option<&ModelError> {
+        self.error.filter(|e| {
+            let p = e.path.to_string();
+            p == prefix
+                || p.starts_with(&format!("{prefix}."))
+                || p.starts_with(&format!("{prefix}["))
+        })
+    }
+
+    /// A number with its unit; red with the message when the build error names it.
+    fn number(&self, ui: &mut Ui, v: &mut f64, unit: &str, path: &str, label: &str) {
+        let bad = self.error_at(path);
+        let speed = (v.abs() * 0.005).max(1e-6);
+        let mut w = DragValue::new(v).speed(speed).suffix(format!(" {unit}"));
+        w = w.custom_formatter(|x, _| fmt_num(x));
+        let r = ui.add(w);
+        let r = r.on_hover_text(format!("{label} ({path}) = {} {unit}", fmt_num(*v)));
+        if let Some(msg) = bad {
+            ui.painter().rect_stroke(
+                r.rect.expand(1.0),
+                2.0,
+                egui::Stroke::new(1.5, Color32::RED),
+                egui::StrokeKind::Outside,
+            );
+            ui.colored_label(Color32::RED, msg);
+        }
+        r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::SpinButton, true, label));
+    }
+
+    fn text(&self, ui: &mut Ui, v: &mut String, path: &str, label: &str) {
+        let r = ui.add(egui::TextEdit::singleline(v).desired_width(90.0));
+        r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::TextInput, true, label));
+        if let Some(msg) = self.error_at(path) {
+            ui.colored_label(Color32::RED, msg);
+        }
+    }
+
+    /// The whole editor.
+    pub fn show(&self, ui: &mut Ui, doc: &mut Document) {
+        if let Some(e) = self.error {
+            ui.colored_label(Color32::RED, format!("⚠ {e}"));
+            ui.label(RichText::new("The last good solution stays on screen.").small());
+            ui.separator();
+        }
+        ui.horizontal(|ui| {
+            ui.label("Title");
+            ui.text_edit_singleline(&mut doc.title);
+        });
+        egui::CollapsingHeader::new("Rotors")
+            .default_open(true)
+            .show(ui, |ui| self.rotors(ui, &mut doc.rotors));
+        egui::CollapsingHeader::new(format!("Bearings ({})", doc.bearings.len()))
+            .default_open(true)
+            .show(ui, |ui| self.bearings(ui, &mut doc.bearings));
+        egui::CollapsingHeader::new(format!("Unbalances ({})", doc.unbalances.len()))
+            .show(ui, |ui| self.unbalances(ui, &mut doc.unbalances));
+        egui::CollapsingHeader::new(format!("Materials ({})", doc.materials.len()))
+            .show(ui, |ui| self.materials(ui, doc));
+        egui::CollapsingHeader::new("Stator").show(ui, |ui| self.stator(ui, doc));
+    }
+
+    fn rotors(&self, ui: &mut Ui, rotors: &mut Vec<RotorSpec>) {
+        let mut remove = None;
+        let mut duplicate = None;
+        for (r, rotor) in rotors.iter_mut().enumerate() {
+            let base = format!("rotors[{r}]");
+            egui::CollapsingHeader::new(format!(
+                "{} ({} stations)",
+                rotor.name,
+                rotor.stations.len()
+            ))
+            .id_salt(("rotor", r))
+            .default_open(r == 0)
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.label("Name");
+                    self.text(ui, &mut rotor.name, &format!("{base}.name"), "rotor name");
+                });
+                ui.horizontal(|ui| {
+                    ui.label("Speed ratio");
+                    self.number(
+                        ui,
+                        &mut rotor.speed_ratio,
+                        "",
+                        &format!("{base}.speed_ratio"),
+                        "speed ratio",
+                    );
+                    ui.checkbox(&mut rotor.gyroscopic, "gyroscopic");
+                    ui.checkbox(&mut rotor.shear, "shear");
+                });
+                if rotor.stations.is_empty() {
+                    ui.label(format!(
+                        "Explicit form: {} nodes, {} elements (edit in the file).",
+                        rotor.nodes.len(),
+                        rotor.elements.len()
+                    ));
+                } else {
+                    self.stations(ui, &base, &mut rotor.stations);
+                }
+                ui.horizontal(|ui| {
+                    if ui.button("Duplicate rotor").clicked() {
+                        duplicate = Some(r);
+                    }
+                    if ui.button("Remove rotor").clicked() {
+                        remove = Some(r);
+                    }
+                });
+            });
+        }
+        if let Some(r) = duplicate {
+            let mut copy = rotors[r].clone();
+            copy.name = format!("{}_copy", copy.name);
+            rotors.insert(r + 1, copy);
+        }
+        if let Some(r) = remove {
+            rotors.remove(r);
+        }
+    }
+
+    fn stations(&self, ui: &mut Ui, base: &str, stations: &mut Vec<StationSpec>) {
+        let mut remove = None;
+        let mut duplicate = None;
+        egui::Grid::new(("stations", base))
+            .striped(true)
+            .show(ui, |ui| {
+                for h in [
+                    "#", "z", "OD", "ID", "n", "disk m", "disk Ip", "disk Id", "",
+                ] {
+                    ui.label(RichText::new(h).strong());
+                }
+                ui.end_row();
+                let last = stations.len().saturating_sub(1);
+                for (i, s) in stations.iter_mut().enumerate() {
+                    let p = format!("{base}.stations[{i}]");
+                    ui.label(s.name.clone().unwrap_or_else(|| i.to_string()));
+                    self.number(
+                        ui,
+                        &mut s.z,
+                        "m",
+                        &format!("{p}.z"),
+                        &format!("station {i} z"),
+                    );
+                    if i < last {
+                        let od = s.od.get_or_insert(0.05);
+                        self.number(ui, od, "m", &format!("{p}.od"), &format!("station {i} OD"));
+                        self.number(
+                            ui,
+                            &mut s.id,
+                            "m",
+                            &format!("{p}.id"),
+                            &format!("station {i} ID"),
+                        );
+                        let mut n = s.n.unwrap_or(1) as f64;
+                        let before = n;
+                        ui.add(DragValue::new(&mut n).range(1.0..=200.0).speed(0.1));
+                        if n != before {
+                            s.n = Some(n.round().max(1.0) as u64);
+                        }
+                    } else {
+                        ui.label("—");
+                        ui.label("—");
+                        ui.label("—");
+                    }
+                    match &mut s.disk {
+                        Some(d) if d.m.is_some() => {
+                            let m = d.m.get_or_insert(0.0);
+                            self.number(
+                                ui,
+                                m,
+                                "kg",
+                                &format!("{p}.disk.m"),
+                                &format!("station {i} disk mass"),
+                            );
+                            let ip = d.ip.get_or_insert(0.0);
+                            self.number(
+                                ui,
+                                ip,
+                                "kg·m²",
+                                &format!("{p}.disk.Ip"),
+                                &format!("station {i} disk Ip"),
+                            );
+                            let id = d.id_inertia.get_or_insert(0.0);
+                            self.number(
+                                ui,
+                                id,
+                                "kg·m²",
+                                &format!("{p}.disk.Id"),
+                                &format!("station {i} disk Id"),
+                            );
+                        }
+                        Some(d) => {
+                            ui.label(format!("OD {} m", d.od.map_or("?".into(), fmt_num)));
+                            ui.label("");
+                            ui.label("");
+                        }
+                        None => {
+                            if ui.small_button("+ disk").clicked() {
+                                s.disk = Some(DiskBody {
+                                    m: Some(10.0),
+                                    ip: Some(0.1),
+                                    id_inertia: Some(0.05),
+                                    od: None,
+                                    id: None,
+                                    width: None,
+                                    material: None,
+                                });
+                            }
+                            ui.label("");
+                            ui.label("");
+                        }
+                    }
+                    ui.horizontal(|ui| {
+                        if ui
+                            .small_button("dup")
+                            .on_hover_text("Duplicate station")
+                            .clicked()
+                        {
+                            duplicate = Some(i);
+                        }
+                        if ui
+                            .small_button("del")
+                            .on_hover_text("Remove station")
+                            .clicked()
+                        {
+                            remove = Some(i);
+                        }
+                        if s.disk.is_some() && ui.small_button("− disk").clicked() {
+                            s.disk = None;
+                        }
+                    });
+                    ui.end_row();
+                    // An error on a field this row has no widget for (a disk's geometry, n, ...).
+                    if let Some(e) = self.error_under(&p)
+                        && !["z", "od", "id", "disk.m", "disk.Ip", "disk.Id"]
+                            .iter()
+                            .any(|f| e.path.to_string() == format!("{p}.{f}"))
+                    {
+                        ui.colored_label(Color32::RED, e.to_string());
+                        ui.end_row();
+                    }
+                }
+            });
+        if let Some(i) = duplicate {
+            let mut copy = stations[i].clone();
+            copy.name = None;
+            let next_z = stations.get(i + 1).map(|n| n.z);
+            copy.z = match next_z {
+                Some(z) => 0.5 * (copy.z + z),
+                None => copy.z + 0.1,
+            };
+            copy.disk = None;
+            stations.insert(i + 1, copy);
+        }
+        if let Some(i) = remove {
+            stations.remove(i);
+        }
+        if ui.button("+ station").clicked() {
+            let z = stations.last().map_or(0.0, |s| s.z + 0.1);
+            if let Some(last) = stations.last_mut()
+                && last.od.is_none()
+            {
+                last.od = Some(0.05);
+            }
+            stations.push(StationSpec {
+                z,
+                name: None,
+                od: None,
+                id: 0.0,
+                od_end: None,
+                id_end: None,
+                n: None,
+                material: None,
+                disk: None,
+                mass: None,
+            });
+        }
+    }
+
+    fn coef(&self, ui: &mut Ui, c: &mut Coef, unit: &str, path: &str, label: &str) {
+        match c {
+            Coef::Constant(v) => self.number(ui, v, unit, path, label),
+            Coef::Table(vs) => {
+                ui.vertical(|ui| {
+                    for (k, v) in vs.iter_mut().enumerate() {
+                        self.number(
+                            ui,
+                            v,
+                            unit,
+                            &format!("{path}[{k}]"),
+                            &format!("{label} row {k}"),
+                        );
+                    }
+                });
+                if let Some(msg) = self.error_at(path) {
+                    ui.colored_label(Color32::RED, msg);
+                }
+            }
+        }
+    }
+
+    fn bearings(&self, ui: &mut Ui, bearings: &mut Vec<BearingSpec>) {
+        let mut remove = None;
+        let mut duplicate = None;
+        for (b, br) in bearings.iter_mut().enumerate() {
+            let p = format!("bearings[{b}]");
+            egui::CollapsingHeader::new(format!("{} @ {}", br.name, br.node))
+                .id_salt(("bearing", b))
+                .default_open(b < 2)
+                .show(ui, |ui| {
+                    if let Some(e) = self.error_under(&p) {
+                        ui.colored_label(Color32::RED, e.to_string());
+                    }
+                    egui::Grid::new(("bearing grid", b)).show(ui, |ui| {
+                        ui.label("Name");
+                        self.text(
+                            ui,
+                            &mut br.name,
+                            &format!("{p}.name"),
+                            &format!("bearing {b} name"),
+                        );
+                        ui.end_row();
+                        ui.label("Node");
+                        self.text(
+                            ui,
+                            &mut br.node,
+                            &format!("{p}.node"),
+                            &format!("bearing {b} node"),
+                        );
+                        ui.end_row();
+                        if !br.speeds.is_empty() {
+                            ui.label("Table speeds");
+                            ui.label(
+                                br.speeds
+                                    .iter()
+                                    .map(|s| fmt_num(*s))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                                    + " rad/s",
+                            );
+                            ui.end_row();
+                        }
+                        let fields: [(&str, &mut Coef, &str); 8] = [
+                            ("kxx", &mut br.kxx, "N/m"),
+                            ("kxy", &mut br.kxy, "N/m"),
+                            ("kyx", &mut br.kyx, "N/m"),
+                            ("kyy", &mut br.kyy, "N/m"),
+                            ("cxx", &mut br.cxx, "N·s/m"),
+                            ("cxy", &mut br.cxy, "N·s/m"),
+                            ("cyx", &mut br.cyx, "N·s/m"),
+                            ("cyy", &mut br.cyy, "N·s/m"),
+                        ];
+                        for (name, c, unit) in fields {
+                            ui.label(name);
+                            self.coef(
+                                ui,
+                                c,
+                                unit,
+                                &format!("{p}.{name}"),
+                                &format!("bearing {b} {name}"),
+                            );
+                            ui.end_row();
+                        }
+                    });
+                    ui.horizontal(|ui| {
+                        if ui.button("Duplicate").clicked() {
+                            duplicate = Some(b);
+                        }
+                        if ui.button("Remove").clicked() {
+                            remove = Some(b);
+                        }
+                    });
+                });
+        }
+        if let Some(b) = duplicate {
+            let mut copy = bearings[b].clone();
+            copy.name = format!("{}_copy", copy.name);
+            bearings.insert(b + 1, copy);
+        }
+        if let Some(b) = remove {
+            bearings.remove(b);
+        }
+        if ui.button("+ bearing").clicked() {
+            bearings.push(BearingSpec {
+                name: format!("B{}", bearings.len() + 1),
+                node: bearings.last().map(|b| b.node.clone()).unwrap_or_default(),
+                kxx: Coef::Constant(1e7),
+                kyy: Coef::Constant(1e7),
+                ..BearingSpec::default()
+            });
+        }
+    }
+
+    fn unbalances(&self, ui: &mut Ui, list: &mut Vec<UnbalanceSpec>) {
+        let mut remove = None;
+        egui::Grid::new("unbalances").striped(true).show(ui, |ui| {
+            for h in ["at", "mass", "radius", "phase", ""] {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for (i, u) in list.iter_mut().enumerate() {
+                let p = format!("unbalances[{i}]");
+                self.text(
+                    ui,
+                    &mut u.at,
+                    &format!("{p}.at"),
+                    &format!("unbalance {i} node"),
+                );
+                self.number(
+                    ui,
+                    &mut u.mass,
+                    "kg",
+                    &format!("{p}.mass"),
+                    &format!("unbalance {i} mass"),
+                );
+                self.number(
+                    ui,
+                    &mut u.radius,
+                    "m",
+                    &format!("{p}.radius"),
+                    &format!("unbalance {i} radius"),
+                );
+                self.number(
+                    ui,
+                    &mut u.phase_deg,
+                    "°",
+                    &format!("{p}.phase_deg"),
+                    &format!("unbalance {i} phase"),
+                );
+                if ui.small_button("del").clicked() {
+                    remove = Some(i);
+                }
+                ui.end_row();
+            }
+        });
+        if let Some(i) = remove {
+            list.remove(i);
+        }
+        if ui.button("+ unbalance").clicked() {
+            let at = list.last().map(|u| u.at.clone()).unwrap_or_default();
+            list.push(UnbalanceSpec {
+                at,
+                mass: 1e-3,
+                radius: 0.05,
+                phase_deg: 0.0,
+            });
+        }
+    }
+
+    fn materials(&self, ui: &mut Ui, doc: &mut Document) {
+        ui.label(RichText::new("Built in: steel, aluminium, titanium.").small());
+        let mut remove = None;
+        egui::Grid::new("materials").striped(true).show(ui, |ui| {
+            for h in ["name", "E", "ν", "ρ", ""] {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for (name, m) in doc.materials.iter_mut() {
+                let p = format!("materials.{name}");
+                ui.label(name);
+                self.number(ui, &mut m.e, "Pa", &format!("{p}.E"), &format!("{name} E"));
+                let nu = m.nu.get_or_insert(0.3);
+                self.number(ui, nu, "", &format!("{p}.nu"), &format!("{name} nu"));
+                self.number(
+                    ui,
+                    &mut m.rho,
+                    "kg/m³",
+                    &format!("{p}.rho"),
+                    &format!("{name} rho"),
+                );
+                if ui.small_button("del").clicked() {
+                    remove = Some(name.clone());
+                }
+                ui.end_row();
+            }
+        });
+        if let Some(n) = remove {
+            doc.materials.remove(&n);
+        }
+        if ui.button("+ material").clicked() {
+            let name = format!("material{}", doc.materials.len() + 1);
+            doc.materials.insert(
+                name,
+                MaterialSpec {
+                    e: 2.0e11,
+                    g: None,
+                    nu: Some(0.3),
+                    rho: 7800.0,
+                },
+            );
+        }
+    }
+
+    fn stator(&self, ui: &mut Ui, doc: &mut Document) {
+        let s = &mut doc.stator;
+        ui.label(format!(
+            "{} nodes, {} frame elements, {} rigid links (edit in the file).",
+            doc.nodes.len(),
+            s.frames.len(),
+            s.rigid_links.len()
+        ));
+        egui::Grid::new("springs").striped(true).show(ui, |ui| {
+            for h in ["spring", "kx", "ky", "kz"] {
+                ui.label(RichText::new(h).strong());
+            }
+            ui.end_row();
+            for (i, sp) in s.springs.iter_mut().enumerate() {
+                let p = format!("stator.springs[{i}]");
+                ui.label(format!(
+                    "{} → {}",
+                    sp.from,
+                    sp.to.as_deref().unwrap_or("ground")
+                ));
+                for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                    self.number(
+                        ui,
+                        &mut sp.k[k],
+                        "N/m",
+                        &format!("{p}.k[{k}]"),
+                        &format!("spring {i} k{axis}"),
+                    );
+                }
+                ui.end_row();
+            }
+        });
+        for (i, m) in s.masses.iter_mut().enumerate() {
+            ui.horizontal(|ui| {
+                ui.label(format!("mass at {}", m.at));
+                self.number(
+                    ui,
+                    &mut m.m,
+                    "kg",
+                    &format!("stator.masses[{i}].m"),
+                    &format!("stator mass {i}"),
+                );
+            });
+        }
+    }
+}
+
+/// A number as an engineer reads it: 4 significant figures, exponent when large or small.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.4e}")
+    } else {
+        let s = format!("{v:.4}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s
+        }
+    }
+}

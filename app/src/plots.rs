@@ -1,0 +1,625 @@
+//! The 2D views, painted with egui shapes (which egui-wgpu renders): the Campbell diagram, the
+//! stability diagram (log dec against speed) and the NC2O matrix of a step.
+
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, pos2, vec2};
+use whirl_solver::analysis::{EventKind, Whirl};
+use whirl_solver::units::SpeedUnit;
+
+use crate::scene::palette;
+use crate::worker::Sweep;
+
+/// What is left of the visible part of `ui` below its cursor (a toolbar that overflows its
+/// row must not push a plot past the edge).
+pub fn fill_size(ui: &Ui) -> egui::Vec2 {
+    let clip = ui.clip_rect().intersect(ui.max_rect());
+    let at = ui.cursor().min;
+    vec2(
+        (clip.right() - at.x).max(10.0),
+        (clip.bottom() - at.y).max(10.0),
+    )
+}
+
+/// The plot area of a view of `rect` (room left for the axis labels).
+pub fn plot_area(rect: Rect) -> Rect {
+    Rect::from_min_max(
+        pos2(rect.left() + 64.0, rect.top() + 28.0),
+        pos2(rect.right() - 16.0, rect.bottom() - 40.0),
+    )
+}
+
+/// A linear mapping from data to screen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes {
+    /// Plot area on screen.
+    pub rect: Rect,
+    /// Data range along x.
+    pub x: (f64, f64),
+    /// Data range along y.
+    pub y: (f64, f64),
+}
+
+impl Axes {
+    /// Screen position of a data point.
+    pub fn to_screen(&self, x: f64, y: f64) -> Pos2 {
+        let tx = (x - self.x.0) / (self.x.1 - self.x.0);
+        let ty = (y - self.y.0) / (self.y.1 - self.y.0);
+        pos2(
+            self.rect.left() + tx as f32 * self.rect.width(),
+            self.rect.bottom() - ty as f32 * self.rect.height(),
+        )
+    }
+
+    /// Data point under a screen position.
+    pub fn from_screen(&self, p: Pos2) -> (f64, f64) {
+        let tx = ((p.x - self.rect.left()) / self.rect.width()) as f64;
+        let ty = ((self.rect.bottom() - p.y) / self.rect.height()) as f64;
+        (
+            self.x.0 + tx * (self.x.1 - self.x.0),
+            self.y.0 + ty * (self.y.1 - self.y.0),
+        )
+    }
+
+    fn frame(&self, ui: &Ui, title: &str, x_label: &str, y_label: &str) {
+        let p = ui.painter();
+        let grid = Stroke::new(1.0, Color32::from_gray(225));
+        let axis = Stroke::new(1.0, Color32::from_gray(90));
+        let font = FontId::proportional(12.0);
+        let text = Color32::from_gray(40);
+        for t in nice_ticks(self.x.0, self.x.1, 8) {
+            let s = self.to_screen(t, self.y.0);
+            p.line_segment(
+                [pos2(s.x, self.rect.top()), pos2(s.x, self.rect.bottom())],
+                grid,
+            );
+            p.text(
+                s + vec2(0.0, 4.0),
+                Align2::CENTER_TOP,
+                fmt_tick(t),
+                font.clone(),
+                text,
+            );
+        }
+        for t in nice_ticks(self.y.0, self.y.1, 6) {
+            let s = self.to_screen(self.x.0, t);
+            p.line_segment(
+                [pos2(self.rect.left(), s.y), pos2(self.rect.right(), s.y)],
+                grid,
+            );
+            p.text(
+                s - vec2(6.0, 0.0),
+                Align2::RIGHT_CENTER,
+                fmt_tick(t),
+                font.clone(),
+                text,
+            );
+        }
+        p.rect_stroke(self.rect, 0.0, axis, egui::StrokeKind::Middle);
+        p.text(
+            pos2(self.rect.center().x, self.rect.bottom() + 22.0),
+            Align2::CENTER_TOP,
+            x_label,
+            font.clone(),
+            text,
+        );
+        p.text(
+            pos2(self.rect.left(), self.rect.top() - 6.0),
+            Align2::LEFT_BOTTOM,
+            y_label,
+            font.clone(),
+            text,
+        );
+        p.text(
+            pos2(self.rect.center().x, self.rect.top() - 6.0),
+            Align2::CENTER_BOTTOM,
+            title,
+            FontId::proportional(14.0),
+            text,
+        );
+    }
+}
+
+/// About `n` round tick values covering [lo, hi].
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if hi <= lo || !lo.is_finite() || !hi.is_finite() {
+        return Vec::new();
+    }
+    let raw = (hi - lo) / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let mut t = (lo / step).ceil() * step;
+    let mut out = Vec::new();
+    while t <= hi + 1e-9 * step {
+        out.push(if t.abs() < 1e-12 * step { 0.0 } else { t });
+        t += step;
+    }
+    out
+}
+
+fn fmt_tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e6).contains(&a) {
+        format!("{v:.1e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    }
+}
+
+/// Unit label of a speed unit.
+pub fn unit_label(u: SpeedUnit) -> &'static str {
+    match u {
+        SpeedUnit::Rpm => "rpm",
+        SpeedUnit::Hz => "Hz",
+        SpeedUnit::RadPerS => "rad/s",
+    }
+}
+
+/// The colour of a whirl label.
+pub fn whirl_color(w: Whirl) -> Color32 {
+    match w {
+        Whirl::Fw | Whirl::Fp => palette::egui(palette::FORWARD),
+        Whirl::Bw | Whirl::Bp => palette::egui(palette::BACKWARD),
+        Whirl::Mx => palette::egui(palette::LINEAR),
+        Whirl::Ln => Color32::from_rgb(120, 90, 160),
+        Whirl::Ax | Whirl::Tr => Color32::from_gray(130),
+    }
+}
+
+/// A log dec mapped onto a blue (well damped) – red (unstable) scale.
+pub fn logdec_color(d: f64) -> Color32 {
+    let t = (d / 0.5).clamp(-1.0, 1.0) as f32;
+    if t < 0.0 {
+        Color32::from_rgb(220, (60.0 * (1.0 + t)) as u8, 30)
+    } else {
+        let u = 1.0 - t;
+        Color32::from_rgb(
+            (230.0 * u) as u8,
+            (160.0 * u + 60.0) as u8,
+            (80.0 + 150.0 * t) as u8,
+        )
+    }
+}
+
+/// What the Campbell view shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CampbellStyle {
+    /// Display unit of speed and frequency (rpm means cycles per minute on the y axis).
+    pub unit: SpeedUnit,
+    /// Colour curves by log dec instead of whirl.
+    pub by_log_dec: bool,
+    /// Operating speed range, rad/s, shaded.
+    pub operating: Option<(f64, f64)>,
+    /// Selected (curve, point index).
+    pub selected: Option<(usize, usize)>,
+}
+
+/// The Campbell axes for a sweep drawn in `rect` (public so that tests can find where a point
+/// lands).
+pub fn campbell_axes(rect: Rect, sweep: &Sweep, unit: SpeedUnit) -> Axes {
+    let c = &sweep.campbell;
+    let x1 = c.speeds.last().copied().unwrap_or(1.0).max(1e-9);
+    let x0 = c.speeds.first().copied().unwrap_or(0.0).min(x1 - 1e-9);
+    let ymax = c
+        .curves
+        .iter()
+        .flat_map(|cv| cv.points.iter().map(|p| p.wd))
+        .fold(0.0f64, f64::max)
+        .max(1e-9)
+        * 1.08;
+    Axes {
+        rect: plot_area(rect),
+        x: (unit.from_rad_s(x0), unit.from_rad_s(x1)),
+        y: (0.0, unit.from_rad_s(ymax)),
+    }
+}
+
+/// Draws the Campbell diagram; returns the point clicked, as (curve, point index).
+pub fn campbell(ui: &mut Ui, sweep: &Sweep, style: &CampbellStyle) -> Option<(usize, usize)> {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::click());
+    let u = style.unit;
+    let ax = campbell_axes(rect, sweep, u);
+    let p = ui.painter_at(rect);
+    ax.frame(
+        ui,
+        "Campbell diagram",
+        &format!("Speed ({})", unit_label(u)),
+        &format!(
+            "Frequency ({})",
+            if u == SpeedUnit::Rpm {
+                "cpm"
+            } else {
+                unit_label(u)
+            }
+        ),
+    );
+    let clip = p.with_clip_rect(ax.rect);
+    if let Some((a, b)) = style.operating {
+        let r = Rect::from_two_pos(
+            ax.to_screen(u.from_rad_s(a), ax.y.0),
+            ax.to_screen(u.from_rad_s(b), ax.y.1),
+        );
+        clip.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(60, 160, 80, 28));
+    }
+    // Order lines ω = nΩ.
+    for &n in &sweep.settings.orders {
+        let (x0, x1) = ax.x;
+        clip.line_segment(
+            [ax.to_screen(x0, n * x0), ax.to_screen(x1, n * x1)],
+            Stroke::new(1.2, Color32::from_gray(110)),
+        );
+        let end = (ax.y.1 / n).min(x1);
+        clip.text(
+            ax.to_screen(end, n * end) + vec2(-4.0, 4.0),
+            Align2::RIGHT_TOP,
+            format!("{}X", fmt_tick(n)),
+            FontId::proportional(12.0),
+            Color32::from_gray(80),
+        );
+    }
+    // Curves, each segment in the colour of its end points' label.
+    for cv in &sweep.campbell.curves {
+        for w in cv.points.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let color = if style.by_log_dec {
+                logdec_color(0.5 * (a.log_dec + b.log_dec))
+            } else {
+                whirl_color(b.whirl)
+            };
+            clip.line_segment(
+                [
+                    ax.to_screen(u.from_rad_s(a.speed), u.from_rad_s(a.wd)),
+                    ax.to_screen(u.from_rad_s(b.speed), u.from_rad_s(b.wd)),
+                ],
+                Stroke::new(2.0, color),
+            );
+        }
+    }
+    // Critical speeds (synchronous problem) on their order lines, and instability onsets.
+    for cs in &sweep.criticals {
+        let pt = ax.to_screen(u.from_rad_s(cs.speed), u.from_rad_s(cs.order * cs.speed));
+        if !ax.rect.expand(2.0).contains(pt) {
+            continue;
+        }
+        clip.circle_stroke(pt, 5.0, Stroke::new(1.5, Color32::BLACK));
+        clip.text(
+            pt + vec2(6.0, -6.0),
+            Align2::LEFT_BOTTOM,
+            format!("{:.0} {}", u.from_rad_s(cs.speed), unit_label(u)),
+            FontId::proportional(11.0),
+            Color32::BLACK,
+        );
+    }
+    for o in &sweep.onsets {
+        let Some(cv) = sweep.campbell.curves.get(o.curve) else {
+            continue;
+        };
+        let wd = interpolate_wd(cv, o.speed);
+        let pt = ax.to_screen(u.from_rad_s(o.speed), u.from_rad_s(wd));
+        let tri = vec![
+            pt + vec2(0.0, -7.0),
+            pt + vec2(6.0, 5.0),
+            pt + vec2(-6.0, 5.0),
+        ];
+        clip.add(Shape::convex_polygon(
+            tri,
+            Color32::from_rgb(220, 30, 30),
+            Stroke::NONE,
+        ));
+    }
+    if let Some((c, i)) = style.selected
+        && let Some(pt) = sweep.campbell.curves.get(c).and_then(|cv| cv.points.get(i))
+    {
+        let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
+        clip.circle_stroke(s, 7.0, Stroke::new(2.5, Color32::from_rgb(20, 20, 20)));
+    }
+    legend(ui, ax.rect, style.by_log_dec);
+
+    // Hover: the nearest point within 10 px.
+    let mut picked = None;
+    if let Some(h) = response.hover_pos() {
+        let mut best = (100.0f32, None);
+        for cv in &sweep.campbell.curves {
+            for (i, pt) in cv.points.iter().enumerate() {
+                let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
+                let d = s.distance_sq(h);
+                if d < best.0 {
+                    best = (d, Some((cv.id, i)));
+                }
+            }
+        }
+        if let (_, Some((c, i))) = best {
+            let pt = &sweep.campbell.curves[c].points[i];
+            let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
+            p.circle_filled(s, 4.0, Color32::BLACK);
+            let fu = if u == SpeedUnit::Rpm {
+                "cpm"
+            } else {
+                unit_label(u)
+            };
+            response.clone().on_hover_text_at_pointer(format!(
+                "curve {c} · {}\nspeed {:.1} {}\nfrequency {:.2} {fu}\nζ = {:.4}, log dec = {:.4}",
+                pt.whirl,
+                u.from_rad_s(pt.speed),
+                unit_label(u),
+                u.from_rad_s(pt.wd),
+                pt.zeta,
+                pt.log_dec
+            ));
+            picked = Some((c, i));
+        }
+    }
+    if response.clicked() { picked } else { None }
+}
+
+fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {
+    for w in cv.points.windows(2) {
+        if (w[0].speed..=w[1].speed).contains(&speed) && w[1].speed > w[0].speed {
+            let t = (speed - w[0].speed) / (w[1].speed - w[0].speed);
+            return w[0].wd + t * (w[1].wd - w[0].wd);
+        }
+    }
+    cv.points.first().map_or(0.0, |p| p.wd)
+}
+
+fn legend(ui: &Ui, plot: Rect, by_log_dec: bool) {
+    let p = ui.painter();
+    let items: Vec<(&str, Color32)> = if by_log_dec {
+        vec![
+            ("log dec ≥ 0.5", logdec_color(0.5)),
+            ("log dec 0", logdec_color(0.0)),
+            ("unstable", logdec_color(-0.5)),
+        ]
+    } else {
+        vec![
+            ("forward", whirl_color(Whirl::Fw)),
+            ("backward", whirl_color(Whirl::Bw)),
+            ("mixed", whirl_color(Whirl::Mx)),
+            ("axial/torsional", whirl_color(Whirl::Ax)),
+        ]
+    };
+    let mut y = plot.top() + 8.0;
+    let x = plot.left() + 8.0;
+    let bg = Rect::from_min_size(
+        pos2(x - 4.0, y - 4.0),
+        vec2(120.0, 16.0 * items.len() as f32 + 6.0),
+    );
+    p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 220));
+    for (name, c) in items {
+        p.line_segment(
+            [pos2(x, y + 6.0), pos2(x + 18.0, y + 6.0)],
+            Stroke::new(3.0, c),
+        );
+        p.text(
+            pos2(x + 24.0, y + 6.0),
+            Align2::LEFT_CENTER,
+            name,
+            FontId::proportional(11.0),
+            Color32::from_gray(30),
+        );
+        y += 16.0;
+    }
+}
+
+/// The stability diagram: log dec of every curve against speed, with the zero line.
+pub fn stability(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let c = &sweep.campbell;
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for cv in &c.curves {
+        for p in &cv.points {
+            if p.log_dec.is_finite() {
+                lo = lo.min(p.log_dec);
+                hi = hi.max(p.log_dec);
+            }
+        }
+    }
+    let pad = 0.08 * (hi - lo).max(0.01);
+    let x1 = c.speeds.last().copied().unwrap_or(1.0);
+    let x0 = c.speeds.first().copied().unwrap_or(0.0).min(x1 - 1e-9);
+    let ax = Axes {
+        rect: plot_area(rect),
+        x: (unit.from_rad_s(x0), unit.from_rad_s(x1)),
+        y: (lo - pad, hi + pad),
+    };
+    ax.frame(
+        ui,
+        "Stability",
+        &format!("Speed ({})", unit_label(unit)),
+        "log dec",
+    );
+    let p = ui.painter_at(ax.rect);
+    p.line_segment(
+        [ax.to_screen(ax.x.0, 0.0), ax.to_screen(ax.x.1, 0.0)],
+        Stroke::new(1.5, Color32::from_rgb(200, 40, 40)),
+    );
+    for cv in &c.curves {
+        for w in cv.points.windows(2) {
+            p.line_segment(
+                [
+                    ax.to_screen(unit.from_rad_s(w[0].speed), w[0].log_dec),
+                    ax.to_screen(unit.from_rad_s(w[1].speed), w[1].log_dec),
+                ],
+                Stroke::new(1.8, whirl_color(w[1].whirl)),
+            );
+        }
+    }
+    if let Some(h) = response.hover_pos()
+        && ax.rect.contains(h)
+    {
+        let (x, y) = ax.from_screen(h);
+        response
+            .on_hover_text_at_pointer(format!("speed {x:.1} {}, log dec {y:.4}", unit_label(unit)));
+    }
+}
+
+/// A perceptual-ish heat colour for N in [0, 1].
+pub fn heat(v: f64) -> Color32 {
+    let t = v.clamp(0.0, 1.0) as f32;
+    let stops = [
+        (0.0, [255.0, 255.0, 255.0]),
+        (0.3, [198.0, 219.0, 239.0]),
+        (0.6, [107.0, 174.0, 214.0]),
+        (0.85, [33.0, 113.0, 181.0]),
+        (1.0, [8.0, 48.0, 107.0]),
+    ];
+    for w in stops.windows(2) {
+        let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+        if t <= t1 {
+            let s = (t - t0) / (t1 - t0);
+            let m = |k: usize| (c0[k] + s * (c1[k] - c0[k])) as u8;
+            return Color32::from_rgb(m(0), m(1), m(2));
+        }
+    }
+    Color32::from_rgb(8, 48, 107)
+}
+
+/// The NC2O matrix of step `k` as a heat map; matched pairs outlined, failed and switched
+/// curves flagged.
+pub fn nc2o(ui: &mut Ui, sweep: &Sweep, k: usize, unit: SpeedUnit) {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let p = ui.painter_at(rect);
+    let text = Color32::from_gray(40);
+    let Some(step) = sweep.campbell.nc2o.get(k) else {
+        p.text(
+            rect.center(),
+            Align2::CENTER_CENTER,
+            "no NC2O step",
+            FontId::proportional(14.0),
+            text,
+        );
+        return;
+    };
+    let (rows, cols) = (step.matrix.len(), step.matrix.first().map_or(0, Vec::len));
+    if rows == 0 || cols == 0 {
+        return;
+    }
+    let speeds = &sweep.campbell.speeds;
+    let s1 = speeds.get(step.step).copied().unwrap_or(0.0);
+    let s0 = speeds
+        .get(step.step.wrapping_sub(1))
+        .copied()
+        .unwrap_or(0.0);
+    let area = Rect::from_min_max(rect.min + vec2(70.0, 40.0), rect.max - vec2(90.0, 16.0));
+    let cell = (area.width() / cols as f32)
+        .min(area.height() / rows as f32)
+        .max(1.0);
+    let grid = Rect::from_min_size(area.min, vec2(cell * cols as f32, cell * rows as f32));
+    p.text(
+        pos2(rect.center().x, rect.top() + 6.0),
+        Align2::CENTER_TOP,
+        format!(
+            "NC2O, step {}: {:.0} to {:.0} {}",
+            step.step,
+            unit.from_rad_s(s0),
+            unit.from_rad_s(s1),
+            unit_label(unit)
+        ),
+        FontId::proportional(14.0),
+        text,
+    );
+    let flagged = |c: Option<usize>, kind: EventKind| {
+        c.is_some_and(|c| {
+            sweep
+                .campbell
+                .events
+                .iter()
+                .any(|e| e.step == step.step && e.kind == kind && e.curves.contains(&c))
+        })
+    };
+    let font = FontId::proportional((cell * 0.45).clamp(7.0, 12.0));
+    for (i, row) in step.matrix.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            let r = Rect::from_min_size(
+                grid.min + vec2(j as f32 * cell, i as f32 * cell),
+                vec2(cell, cell),
+            );
+            p.rect_filled(r.shrink(0.5), 0.0, heat(*v));
+            let matched = step.row_curves[i].is_some()
+                && step.row_curves[i] == step.col_curves.get(j).copied().flatten();
+            if matched {
+                p.rect_stroke(
+                    r.shrink(1.0),
+                    0.0,
+                    Stroke::new(2.0, Color32::from_rgb(230, 120, 0)),
+                    egui::StrokeKind::Inside,
+                );
+            }
+        }
+        let label = step.row_curves[i].map_or("–".to_owned(), |c| format!("c{c}"));
+        let color = if flagged(step.row_curves[i], EventKind::Failed) {
+            Color32::RED
+        } else if flagged(step.row_curves[i], EventKind::Switched) {
+            Color32::from_rgb(160, 0, 160)
+        } else {
+            text
+        };
+        p.text(
+            pos2(grid.left() - 4.0, grid.top() + (i as f32 + 0.5) * cell),
+            Align2::RIGHT_CENTER,
+            label,
+            font.clone(),
+            color,
+        );
+    }
+    for (j, c) in step.col_curves.iter().enumerate() {
+        let label = c.map_or("–".to_owned(), |c| format!("c{c}"));
+        p.text(
+            pos2(grid.left() + (j as f32 + 0.5) * cell, grid.top() - 3.0),
+            Align2::CENTER_BOTTOM,
+            label,
+            font.clone(),
+            text,
+        );
+    }
+    // Colour bar and flags legend.
+    let bar = Rect::from_min_size(
+        pos2(grid.right() + 20.0, grid.top()),
+        vec2(14.0, grid.height().max(40.0)),
+    );
+    for s in 0..32 {
+        let t0 = s as f32 / 32.0;
+        let r = Rect::from_min_max(
+            pos2(bar.left(), bar.bottom() - (t0 + 1.0 / 32.0) * bar.height()),
+            pos2(bar.right(), bar.bottom() - t0 * bar.height()),
+        );
+        p.rect_filled(r, 0.0, heat(t0 as f64 + 0.5 / 32.0));
+    }
+    p.text(
+        bar.right_top() + vec2(4.0, 0.0),
+        Align2::LEFT_TOP,
+        "1",
+        font.clone(),
+        text,
+    );
+    p.text(
+        bar.right_bottom() + vec2(4.0, 0.0),
+        Align2::LEFT_BOTTOM,
+        "0",
+        font.clone(),
+        text,
+    );
+    p.text(
+        bar.left_bottom() + vec2(0.0, 4.0),
+        Align2::LEFT_TOP,
+        "outlined: matched",
+        font.clone(),
+        Color32::from_rgb(230, 120, 0),
+    );
+    if let Some(h) = response.hover_pos()
+        && grid.contains(h)
+    {
+        let j = ((h.x - grid.left()) / cell) as usize;
+        let i = ((h.y - grid.top()) / cell) as usize;
+        if let Some(v) = step.matrix.get(i).and_then(|r| r.get(j)) {
+            response.on_hover_text_at_pointer(format!("N[{i}][{j}] = {v:.4}"));
+        }
+    }
+}

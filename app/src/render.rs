@@ -1,0 +1,130 @@
+//! `whirl render`: a view of the app drawn off-screen after a full solve, to PNG or (the whirl
+//! animation over one period) to an animated GIF.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use image::RgbaImage;
+use whirl_solver::model::Document;
+
+use crate::app::{View, WhirlApp, first_forward};
+use crate::offscreen::Offscreen;
+
+/// What to render.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The model.
+    pub doc: Document,
+    /// Which view.
+    pub view: View,
+    /// Speed of the mode shown, rad/s.
+    pub speed: Option<f64>,
+    /// Mode index at that speed.
+    pub mode: Option<usize>,
+    /// Phase, fraction of a period.
+    pub phase: f64,
+    /// Pixels.
+    pub size: [u32; 2],
+    /// GIF frames over one period.
+    pub frames: Option<usize>,
+    /// Top speed of the sweep, rad/s.
+    pub max_speed: f64,
+}
+
+impl Request {
+    /// Defaults: the whole window at 1280×720, 0–10 000 rpm.
+    pub fn new(doc: Document) -> Self {
+        Self {
+            doc,
+            view: View::App,
+            speed: None,
+            mode: None,
+            phase: 0.0,
+            size: [1280, 720],
+            frames: None,
+            max_speed: 10_000.0 * std::f64::consts::PI / 30.0,
+        }
+    }
+}
+
+/// The app solved for a request, ready to draw (no window; the solver thread still does the
+/// solving).
+pub fn solved_app(req: &Request) -> Result<WhirlApp, String> {
+    let mut app = WhirlApp::new(req.doc.clone(), None, Arc::new(|| {}));
+    app.anim.playing = false;
+    let n = app.settings.speeds.len().max(2);
+    app.settings.speeds = (0..n)
+        .map(|i| req.max_speed * i as f64 / (n - 1) as f64)
+        .collect();
+    if let Some(s) = req.speed {
+        app.mode_speed = s;
+    }
+    app.resolve();
+    app.wait_for_solver(Duration::from_secs(300));
+    if let Some(e) = &app.model_error {
+        return Err(format!("model error: {e}"));
+    }
+    if let Some(e) = &app.solve_error {
+        return Err(e.clone());
+    }
+    let count = app.modes.as_ref().map_or(0, |m| m.modes.modes.len());
+    match req.mode {
+        Some(m) if m >= count => {
+            return Err(format!(
+                "--mode {m}: there are {count} modes at this speed (0 to {})",
+                count.saturating_sub(1)
+            ));
+        }
+        Some(m) => app.selected_mode = m,
+        None => {
+            if let Some(ms) = &app.modes {
+                app.selected_mode = first_forward(&ms.modes.modes);
+            }
+        }
+    }
+    app.anim.phase = req.phase * std::f64::consts::TAU;
+    Ok(app)
+}
+
+/// Renders the request's view of a solved app.
+pub fn draw(off: &mut Offscreen, app: &mut WhirlApp, req: &Request) -> Result<RgbaImage, String> {
+    let view = req.view;
+    off.render(req.size, |ui| app.show_view(ui, view))
+}
+
+/// Renders to `out` (PNG, or GIF when `req.frames` is set); returns a note with the timing.
+pub fn render_file(req: &Request, out: &Path) -> Result<String, String> {
+    let start = Instant::now();
+    let mut off = Offscreen::new()?;
+    let mut app = solved_app(req)?;
+    let shown = |e: image::ImageError| format!("{}: {e}", out.display());
+    match req.frames {
+        None => {
+            let img = draw(&mut off, &mut app, req)?;
+            img.save(out).map_err(shown)?;
+        }
+        Some(n) => {
+            use image::codecs::gif::{GifEncoder, Repeat};
+            let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let mut enc = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
+            enc.set_repeat(Repeat::Infinite).map_err(shown)?;
+            for k in 0..n {
+                app.anim.phase = std::f64::consts::TAU * (req.phase + k as f64 / n as f64);
+                let img = draw(&mut off, &mut app, req)?;
+                let frame = image::Frame::from_parts(
+                    img,
+                    0,
+                    0,
+                    image::Delay::from_saturating_duration(Duration::from_millis(40)),
+                );
+                enc.encode_frame(frame).map_err(shown)?;
+            }
+        }
+    }
+    Ok(format!(
+        "{:.2} s on {}",
+        start.elapsed().as_secs_f64(),
+        off.adapter()
+    ))
+}

@@ -1,0 +1,401 @@
+//! The background solver: one thread owns every solve; the UI sends jobs and polls for results,
+//! so no solver call ever runs on the UI thread.
+//!
+//! A new sweep job cancels the running one ([`SweepControl::cancel`]) and jobs queued while a
+//! solve runs are coalesced: only the newest of each kind is solved. That is the debounce that
+//! lets a dragged bearing stiffness re-solve live.
+
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use whirl_solver::analysis::{
+    self, Campbell, CampbellError, CampbellOptions, CriticalOptions, CriticalSpeed, Method,
+    ModeOptions, Modes, Onset, OrderCrossing, SweepControl,
+};
+use whirl_solver::assembly::System;
+use whirl_solver::model::{Document, FeModel, ModelError};
+
+/// What the analysis settings ask for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Reference speeds of the sweep, rad/s.
+    pub speeds: Vec<f64>,
+    /// Tracked curves.
+    pub modes: usize,
+    /// Excitation orders of the order lines and critical speeds.
+    pub orders: Vec<f64>,
+    /// NC2O threshold.
+    pub threshold: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        let top = 10_000.0 * std::f64::consts::PI / 30.0;
+        Self {
+            speeds: (0..=50).map(|i| top * i as f64 / 50.0).collect(),
+            modes: 8,
+            orders: vec![1.0],
+            threshold: 0.7,
+        }
+    }
+}
+
+/// A job for the solver thread.
+#[derive(Debug, Clone)]
+pub enum Job {
+    /// Build the model and sweep it.
+    Sweep {
+        /// Job number; results carry it back.
+        id: u64,
+        /// The model as edited.
+        doc: Box<Document>,
+        /// What to compute.
+        settings: Settings,
+        /// Sleep this long before solving (tests and demos of a slow solve).
+        delay: Duration,
+    },
+    /// The complex modes (with shapes) at one speed, for the 3D view and the mode table.
+    Modes {
+        /// Job number.
+        id: u64,
+        /// The model as edited.
+        doc: Box<Document>,
+        /// Reference speed, rad/s.
+        speed: f64,
+        /// How many modes.
+        count: usize,
+    },
+}
+
+/// A finished sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The job it answers.
+    pub id: u64,
+    /// The model it was solved for.
+    pub model: Arc<FeModel>,
+    /// The settings it was solved with.
+    pub settings: Settings,
+    /// Tracked curves, events and NC2O matrices.
+    pub campbell: Campbell,
+    /// Curves crossing the order lines.
+    pub crossings: Vec<OrderCrossing>,
+    /// Critical speeds from the synchronous problem.
+    pub criticals: Vec<CriticalSpeed>,
+    /// Instability onsets.
+    pub onsets: Vec<Onset>,
+    /// Wall time of the solve.
+    pub elapsed: Duration,
+}
+
+/// A finished modes job.
+#[derive(Debug, Clone)]
+pub struct ModesAt {
+    /// The job it answers.
+    pub id: u64,
+    /// The model.
+    pub model: Arc<FeModel>,
+    /// The modes.
+    pub modes: Modes,
+}
+
+/// What the solver thread sends back.
+#[derive(Debug, Clone)]
+pub enum Reply {
+    /// A sweep finished.
+    Sweep(Box<Sweep>),
+    /// Modes at a speed.
+    Modes(Box<ModesAt>),
+    /// The model does not build: the field at fault.
+    Invalid {
+        /// The job.
+        id: u64,
+        /// The error.
+        error: ModelError,
+    },
+    /// The solver failed.
+    Failed {
+        /// The job.
+        id: u64,
+        /// Message.
+        message: String,
+    },
+}
+
+/// The UI's handle on the solver thread.
+pub struct Worker {
+    tx: Option<Sender<Job>>,
+    rx: Receiver<Reply>,
+    control: Arc<std::sync::Mutex<SweepControl>>,
+    thread: Option<JoinHandle<()>>,
+    busy_since: Option<Instant>,
+    pending: usize,
+    repaint: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Worker {
+    /// Starts the thread; `repaint` is called whenever a reply is ready (wakes the UI).
+    pub fn start(repaint: Arc<dyn Fn() + Send + Sync>) -> Self {
+        let (tx, jobs) = channel::<Job>();
+        let (out, rx) = channel::<Reply>();
+        let control = Arc::new(std::sync::Mutex::new(SweepControl::default()));
+        let shared = control.clone();
+        let wake = repaint.clone();
+        let thread = std::thread::Builder::new()
+            .name("whirl-solver".into())
+            .spawn(move || serve(&jobs, &out, &shared, &*wake))
+            .ok();
+        Self {
+            tx: Some(tx),
+            rx,
+            control,
+            thread,
+            busy_since: None,
+            pending: 0,
+            repaint,
+        }
+    }
+
+    /// Queues a job. A sweep cancels the sweep now running.
+    pub fn submit(&mut self, job: Job) {
+        if matches!(job, Job::Sweep { .. })
+            && let Ok(c) = self.control.lock()
+        {
+            c.cancel();
+        }
+        if let Some(tx) = &self.tx
+            && tx.send(job).is_ok()
+        {
+            self.pending += 1;
+            self.busy_since.get_or_insert_with(Instant::now);
+        }
+        (self.repaint)();
+    }
+
+    /// Stops the running sweep (the Cancel button).
+    pub fn cancel(&mut self) {
+        if let Ok(c) = self.control.lock() {
+            c.cancel();
+        }
+    }
+
+    /// Replies ready now (never blocks).
+    pub fn poll(&mut self) -> Vec<Reply> {
+        let mut out = Vec::new();
+        while let Ok(r) = self.rx.try_recv() {
+            self.pending = self.pending.saturating_sub(1);
+            out.push(r);
+        }
+        if self.pending == 0 {
+            self.busy_since = None;
+        }
+        out
+    }
+
+    /// Whether jobs are queued or running, and since when.
+    pub fn busy(&self) -> Option<Instant> {
+        self.busy_since
+    }
+
+    /// Progress of the running sweep: speeds done, and their number.
+    pub fn progress(&self) -> (usize, usize) {
+        self.control.lock().map_or((0, 0), |c| c.progress())
+    }
+
+    /// Waits (off the UI: tests and the off-screen renderer) until every queued job is answered.
+    pub fn wait_idle(&mut self, timeout: Duration) -> Vec<Reply> {
+        let start = Instant::now();
+        let mut out = Vec::new();
+        while self.pending > 0 && start.elapsed() < timeout {
+            match self.rx.recv_timeout(Duration::from_millis(20)) {
+                Ok(r) => {
+                    self.pending = self.pending.saturating_sub(1);
+                    out.push(r);
+                }
+                Err(_) => continue,
+            }
+        }
+        if self.pending == 0 {
+            self.busy_since = None;
+        }
+        out
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.cancel();
+        self.tx = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// The solver thread's loop: take the newest job of each kind, solve, reply.
+fn serve(
+    jobs: &Receiver<Job>,
+    out: &Sender<Reply>,
+    control: &std::sync::Mutex<SweepControl>,
+    wake: &(dyn Fn() + Send + Sync),
+) {
+    let mut queue: Vec<Job> = Vec::new();
+    loop {
+        if queue.is_empty() {
+            match jobs.recv() {
+                Ok(j) => queue.push(j),
+                Err(_) => return,
+            }
+        }
+        while let Ok(j) = jobs.try_recv() {
+            queue.push(j);
+        }
+        // Coalesce: the newest sweep and the newest modes job survive; the others are answered
+        // as superseded so that the UI's count of pending jobs stays right.
+        let last_sweep = queue.iter().rposition(|j| matches!(j, Job::Sweep { .. }));
+        let last_modes = queue.iter().rposition(|j| matches!(j, Job::Modes { .. }));
+        let mut keep = Vec::new();
+        for (i, j) in queue.drain(..).enumerate() {
+            if Some(i) == last_sweep || Some(i) == last_modes {
+                keep.push(j);
+            } else {
+                let id = match &j {
+                    Job::Sweep { id, .. } | Job::Modes { id, .. } => *id,
+                };
+                let _ = out.send(Reply::Failed {
+                    id,
+                    message: "superseded".into(),
+                });
+            }
+        }
+        // Modes first: they are quick and the 3D view waits on them.
+        keep.sort_by_key(|j| matches!(j, Job::Sweep { .. }));
+        let job = keep.remove(0);
+        queue = keep;
+        let reply = match job {
+            Job::Sweep {
+                id,
+                doc,
+                settings,
+                delay,
+            } => {
+                let c = SweepControl::default();
+                if let Ok(mut slot) = control.lock() {
+                    *slot = c.clone();
+                }
+                // A job queued behind this one supersedes it: look before the long part.
+                if !delay.is_zero() {
+                    let until = Instant::now() + delay;
+                    while Instant::now() < until && !c.is_cancelled() {
+                        std::thread::sleep(Duration::from_millis(5));
+                    }
+                }
+                sweep(id, &doc, settings, c)
+            }
+            Job::Modes {
+                id,
+                doc,
+                speed,
+                count,
+            } => modes_at(id, &doc, speed, count),
+        };
+        if out.send(reply).is_err() {
+            return;
+        }
+        wake();
+    }
+}
+
+fn build(id: u64, doc: &Document) -> Result<Arc<FeModel>, Reply> {
+    FeModel::from_document(doc)
+        .map(Arc::new)
+        .map_err(|error| Reply::Invalid { id, error })
+}
+
+/// Sweeps a model: Campbell, order crossings, critical speeds and onsets.
+pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl) -> Reply {
+    let model = match build(id, doc) {
+        Ok(m) => m,
+        Err(r) => return r,
+    };
+    let start = Instant::now();
+    let system = System::assemble(&model);
+    let method = if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
+        Method::Sparse
+    } else {
+        Method::Dense
+    };
+    let opts = CampbellOptions {
+        modes: settings.modes,
+        threshold: settings.threshold,
+        method,
+        control: Some(control),
+        ..CampbellOptions::default()
+    };
+    let campbell = match analysis::campbell(&model, &system, &settings.speeds, &opts) {
+        Ok(c) => c,
+        Err(CampbellError::Cancelled) => {
+            return Reply::Failed {
+                id,
+                message: "cancelled".into(),
+            };
+        }
+        Err(e) => {
+            return Reply::Failed {
+                id,
+                message: e.to_string(),
+            };
+        }
+    };
+    let top = settings.speeds.last().copied().unwrap_or(0.0);
+    let crossings = analysis::order_crossings(&campbell, &settings.orders);
+    let criticals = analysis::critical_speeds_with(
+        &model,
+        &system,
+        &settings.orders,
+        &CriticalOptions {
+            max_speed: top,
+            ..CriticalOptions::default()
+        },
+    )
+    .unwrap_or_default();
+    let onsets = analysis::instability_onsets(&campbell);
+    Reply::Sweep(Box::new(Sweep {
+        id,
+        model,
+        settings,
+        campbell,
+        crossings,
+        criticals,
+        onsets,
+        elapsed: start.elapsed(),
+    }))
+}
+
+/// Complex modes with shapes at one speed.
+pub fn modes_at(id: u64, doc: &Document, speed: f64, count: usize) -> Reply {
+    let model = match build(id, doc) {
+        Ok(m) => m,
+        Err(r) => return r,
+    };
+    let system = System::assemble(&model);
+    let method = if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
+        Method::Sparse
+    } else {
+        Method::Dense
+    };
+    let opts = ModeOptions {
+        count: Some(count),
+        method,
+        ..ModeOptions::default()
+    };
+    match analysis::modes(&model, &system, speed, &opts) {
+        Ok(modes) => Reply::Modes(Box::new(ModesAt { id, model, modes })),
+        Err(e) => Reply::Failed {
+            id,
+            message: e.to_string(),
+        },
+    }
+}
