@@ -166,6 +166,10 @@ pub struct WhirlApp {
     pub solve_delay: Duration,
     /// Last status line.
     pub status: String,
+    /// Where the 3D view was last drawn (tests project model points with it).
+    pub scene_rect: Option<egui::Rect>,
+    /// Where the Campbell diagram was last drawn.
+    pub campbell_rect: Option<egui::Rect>,
     confirm_discard: Option<PathBuf>,
     dialogs: Option<Receiver<Picked>>,
     screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
@@ -216,6 +220,8 @@ impl WhirlApp {
             frames: 0,
             solve_delay: Duration::ZERO,
             status: String::new(),
+            scene_rect: None,
+            campbell_rect: None,
             confirm_discard: None,
             dialogs: None,
             screenshots: None,
@@ -674,7 +680,7 @@ impl WhirlApp {
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         egui::Panel::left("editor")
             .resizable(true)
-            .default_size(360.0)
+            .default_size(400.0)
             .max_size(520.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
@@ -1055,6 +1061,7 @@ impl WhirlApp {
                 self.camera.zoom_by(s);
             }
         }
+        self.scene_rect = Some(rect);
         let mesh = self.mesh();
         let ppp = ui.ctx().pixels_per_point();
         if let Some(mesh) = mesh {
@@ -1206,7 +1213,9 @@ impl WhirlApp {
             operating: self.operating,
             selected: self.selection.map(|s| (s.curve, s.point)),
         };
-        if let Some((c, i)) = plots::campbell(ui, &sweep, &style) {
+        let (rect, clicked) = plots::campbell(ui, &sweep, &style);
+        self.campbell_rect = Some(rect);
+        if let Some((c, i)) = clicked {
             self.select(c, i);
         }
     }

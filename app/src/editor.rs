@@ -63,7 +63,7 @@ impl Editor<'_> {
     /// The whole editor.
     pub fn show(&self, ui: &mut Ui, doc: &mut Document) {
         if let Some(e) = self.error {
-            ui.colored_label(Color32::RED, format!("⚠ {e}"));
+            ui.colored_label(Color32::RED, format!("Model error: {e}"));
             ui.label(RichText::new("The last good solution stays on screen.").small());
             ui.separator();
         }
@@ -145,18 +145,32 @@ impl Editor<'_> {
     fn stations(&self, ui: &mut Ui, base: &str, stations: &mut Vec<StationSpec>) {
         let mut remove = None;
         let mut duplicate = None;
+        let last = stations.len().saturating_sub(1);
         egui::Grid::new(("stations", base))
             .striped(true)
             .show(ui, |ui| {
-                for h in [
-                    "#", "z", "OD", "ID", "n", "disk m", "disk Ip", "disk Id", "",
-                ] {
+                for h in ["edit", "#", "z", "OD", "ID", "n", "disk"] {
                     ui.label(RichText::new(h).strong());
                 }
                 ui.end_row();
-                let last = stations.len().saturating_sub(1);
                 for (i, s) in stations.iter_mut().enumerate() {
                     let p = format!("{base}.stations[{i}]");
+                    ui.horizontal(|ui| {
+                        if ui
+                            .small_button("dup")
+                            .on_hover_text("Duplicate station")
+                            .clicked()
+                        {
+                            duplicate = Some(i);
+                        }
+                        if ui
+                            .small_button("del")
+                            .on_hover_text("Remove station")
+                            .clicked()
+                        {
+                            remove = Some(i);
+                        }
+                    });
                     ui.label(s.name.clone().unwrap_or_else(|| i.to_string()));
                     self.number(
                         ui,
@@ -175,90 +189,46 @@ impl Editor<'_> {
                             &format!("{p}.id"),
                             &format!("station {i} ID"),
                         );
-                        let mut n = s.n.unwrap_or(1) as f64;
-                        let before = n;
-                        ui.add(DragValue::new(&mut n).range(1.0..=200.0).speed(0.1));
-                        if n != before {
-                            s.n = Some(n.round().max(1.0) as u64);
+                        let mut n = s.n.unwrap_or(1);
+                        ui.add(DragValue::new(&mut n).range(1..=200).speed(0.1));
+                        if n != s.n.unwrap_or(1) {
+                            s.n = Some(n);
                         }
                     } else {
-                        ui.label("—");
-                        ui.label("—");
-                        ui.label("—");
-                    }
-                    match &mut s.disk {
-                        Some(d) if d.m.is_some() => {
-                            let m = d.m.get_or_insert(0.0);
-                            self.number(
-                                ui,
-                                m,
-                                "kg",
-                                &format!("{p}.disk.m"),
-                                &format!("station {i} disk mass"),
-                            );
-                            let ip = d.ip.get_or_insert(0.0);
-                            self.number(
-                                ui,
-                                ip,
-                                "kg·m²",
-                                &format!("{p}.disk.Ip"),
-                                &format!("station {i} disk Ip"),
-                            );
-                            let id = d.id_inertia.get_or_insert(0.0);
-                            self.number(
-                                ui,
-                                id,
-                                "kg·m²",
-                                &format!("{p}.disk.Id"),
-                                &format!("station {i} disk Id"),
-                            );
-                        }
-                        Some(d) => {
-                            ui.label(format!("OD {} m", d.od.map_or("?".into(), fmt_num)));
-                            ui.label("");
-                            ui.label("");
-                        }
-                        None => {
-                            if ui.small_button("+ disk").clicked() {
-                                s.disk = Some(DiskBody {
-                                    m: Some(10.0),
-                                    ip: Some(0.1),
-                                    id_inertia: Some(0.05),
-                                    od: None,
-                                    id: None,
-                                    width: None,
-                                    material: None,
-                                });
-                            }
-                            ui.label("");
-                            ui.label("");
+                        for _ in 0..3 {
+                            ui.label("—");
                         }
                     }
-                    ui.horizontal(|ui| {
+                    if s.disk.is_some() {
                         if ui
-                            .small_button("dup")
-                            .on_hover_text("Duplicate station")
+                            .small_button("−")
+                            .on_hover_text("Remove the disk")
                             .clicked()
                         {
-                            duplicate = Some(i);
-                        }
-                        if ui
-                            .small_button("del")
-                            .on_hover_text("Remove station")
-                            .clicked()
-                        {
-                            remove = Some(i);
-                        }
-                        if s.disk.is_some() && ui.small_button("− disk").clicked() {
                             s.disk = None;
                         }
-                    });
+                    } else if ui
+                        .small_button("+")
+                        .on_hover_text("Add a disk here")
+                        .clicked()
+                    {
+                        s.disk = Some(DiskBody {
+                            m: Some(10.0),
+                            ip: Some(0.1),
+                            id_inertia: Some(0.05),
+                            od: None,
+                            id: None,
+                            width: None,
+                            material: None,
+                        });
+                    }
                     ui.end_row();
-                    // An error on a field this row has no widget for (a disk's geometry, n, ...).
+                    // An error on a field this row has no widget for (n, the disk, ...).
                     if let Some(e) = self.error_under(&p)
-                        && !["z", "od", "id", "disk.m", "disk.Ip", "disk.Id"]
+                        && !["z", "od", "id"]
                             .iter()
                             .any(|f| e.path.to_string() == format!("{p}.{f}"))
+                        && !e.path.to_string().starts_with(&format!("{p}.disk"))
                     {
                         ui.colored_label(Color32::RED, e.to_string());
                         ui.end_row();
@@ -278,6 +248,16 @@ impl Editor<'_> {
         }
         if let Some(i) = remove {
             stations.remove(i);
+            // The new last station starts no element: drop what described the one after it.
+            if i == stations.len()
+                && let Some(last) = stations.last_mut()
+            {
+                last.od = None;
+                last.id = 0.0;
+                last.od_end = None;
+                last.id_end = None;
+                last.n = None;
+            }
         }
         if ui.button("+ station").clicked() {
             let z = stations.last().map_or(0.0, |s| s.z + 0.1);
@@ -298,6 +278,58 @@ impl Editor<'_> {
                 disk: None,
                 mass: None,
             });
+        }
+        // Disks on the stations, each with its mass properties (or its geometry).
+        let with_disks: Vec<usize> = (0..stations.len())
+            .filter(|&i| stations[i].disk.is_some())
+            .collect();
+        if !with_disks.is_empty() {
+            ui.label(RichText::new("Disks").strong());
+            egui::Grid::new(("disks", base))
+                .striped(true)
+                .show(ui, |ui| {
+                    for h in ["at", "form", "", "", ""] {
+                        ui.label(RichText::new(h).strong());
+                    }
+                    ui.end_row();
+                    for i in with_disks {
+                        let s = &mut stations[i];
+                        let p = format!("{base}.stations[{i}].disk");
+                        ui.label(s.name.clone().unwrap_or_else(|| i.to_string()));
+                        let Some(d) = s.disk.as_mut() else { continue };
+                        type Field<'a> = (&'a str, &'a mut Option<f64>, &'a str, &'a str, f64);
+                        let fields: [Field; 3] = if d.m.is_some() {
+                            ui.label("mass");
+                            [
+                                ("m", &mut d.m, "kg", "mass", 0.0),
+                                ("Ip", &mut d.ip, "kg·m²", "Ip", 0.0),
+                                ("Id", &mut d.id_inertia, "kg·m²", "Id", 0.0),
+                            ]
+                        } else {
+                            ui.label("geometry");
+                            [
+                                ("od", &mut d.od, "m", "OD", 0.2),
+                                ("width", &mut d.width, "m", "width", 0.05),
+                                ("id", &mut d.id, "m", "bore", 0.0),
+                            ]
+                        };
+                        for (key, v, unit, name, default) in fields {
+                            ui.horizontal(|ui| {
+                                ui.label(name);
+                                let v = v.get_or_insert(default);
+                                let path = format!("{p}.{key}");
+                                self.number(
+                                    ui,
+                                    v,
+                                    unit,
+                                    &path,
+                                    &format!("station {i} disk {name}"),
+                                );
+                            });
+                        }
+                        ui.end_row();
+                    }
+                });
         }
     }
 

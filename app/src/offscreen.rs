@@ -23,11 +23,15 @@ pub fn renderer_options() -> egui_wgpu::RendererOptions {
 
 /// A render state without a window or display, preferring a real GPU, else a software one.
 pub fn render_state() -> Result<RenderState, String> {
+    // Vulkan (lavapipe where there is no GPU), Metal or DX12 first; GL only as a fallback (its
+    // EGL probe prints noise about Wayland on a headless machine).
+    render_state_on(wgpu::Backends::PRIMARY - wgpu::Backends::BROWSER_WEBGPU)
+        .or_else(|_| render_state_on(wgpu::Backends::GL))
+}
+
+fn render_state_on(backends: wgpu::Backends) -> Result<RenderState, String> {
     let mut setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
-    setup
-        .instance_descriptor
-        .backends
-        .remove(wgpu::Backends::BROWSER_WEBGPU);
+    setup.instance_descriptor.backends = backends;
     let setup = egui_wgpu::WgpuSetup::CreateNew(setup);
     let instance = pollster::block_on(setup.new_instance());
     let state = pollster::block_on(RenderState::create(

@@ -221,8 +221,13 @@ pub fn campbell_axes(rect: Rect, sweep: &Sweep, unit: SpeedUnit) -> Axes {
     }
 }
 
-/// Draws the Campbell diagram; returns the point clicked, as (curve, point index).
-pub fn campbell(ui: &mut Ui, sweep: &Sweep, style: &CampbellStyle) -> Option<(usize, usize)> {
+/// Draws the Campbell diagram; returns the rect it took and the point clicked, as (curve,
+/// point index).
+pub fn campbell(
+    ui: &mut Ui,
+    sweep: &Sweep,
+    style: &CampbellStyle,
+) -> (Rect, Option<(usize, usize)>) {
     let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::click());
     let u = style.unit;
     let ax = campbell_axes(rect, sweep, u);
@@ -356,7 +361,7 @@ pub fn campbell(ui: &mut Ui, sweep: &Sweep, style: &CampbellStyle) -> Option<(us
             picked = Some((c, i));
         }
     }
-    if response.clicked() { picked } else { None }
+    (rect, if response.clicked() { picked } else { None })
 }
 
 fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {

@@ -1,0 +1,430 @@
+//! The workbench driven as a user would: through egui_kittest by accessible labels, rendered
+//! with the same wgpu pipelines as the window (on Mesa's lavapipe where there is no GPU).
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use egui::{Key, Modifiers, PointerButton, Pos2};
+use egui_kittest::{Harness, kittest::Queryable};
+use whirl::app::{View, WhirlApp};
+use whirl::offscreen::{Offscreen, render_state};
+use whirl::plots::campbell_axes;
+use whirl::scene::palette;
+use whirl_solver::model::document::Coef;
+use whirl_solver::units::SpeedUnit;
+
+const SOLVE: Duration = Duration::from_secs(120);
+
+fn harness(app: WhirlApp) -> Harness<'static, WhirlApp> {
+    let rs =
+        render_state().expect("a wgpu adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
+    Harness::builder()
+        .with_size([1400.0, 900.0])
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut WhirlApp| app.ui(ui), app)
+}
+
+/// Steps the UI until the solver has answered everything asked so far.
+fn settle(h: &mut Harness<'_, WhirlApp>) {
+    h.run_steps(2);
+    h.state_mut().wait_for_solver(SOLVE);
+    h.run_steps(3);
+}
+
+fn first_critical(app: &WhirlApp) -> f64 {
+    app.sweep
+        .as_ref()
+        .expect("a sweep")
+        .criticals
+        .iter()
+        .find(|c| c.order == 1.0)
+        .expect("a 1X critical speed")
+        .speed
+}
+
+fn kxx(app: &WhirlApp) -> f64 {
+    match app.doc.bearings[0].kxx {
+        Coef::Constant(v) => v,
+        Coef::Table(_) => panic!("constant expected"),
+    }
+}
+
+#[test]
+fn editing_a_bearing_moves_the_campbell_and_undo_restores_it() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    let before = first_critical(h.state());
+    let k0 = kxx(h.state());
+
+    // Stiffer left and right bearings (kxx and kyy of both) raise the first critical speed.
+    for label in [
+        "bearing 0 kxx",
+        "bearing 0 kyy",
+        "bearing 1 kxx",
+        "bearing 1 kyy",
+    ] {
+        h.get_by_label(label).set_value_accesskit(4.0 * k0);
+        h.run_steps(2);
+    }
+    settle(&mut h);
+    assert_eq!(kxx(h.state()), 4.0 * k0);
+    let after = first_critical(h.state());
+    assert!(
+        after > before * 1.05,
+        "stiffer bearings must raise the first critical speed: {before} -> {after} rad/s"
+    );
+
+    // Ctrl+Z four times restores the old stiffness and the old Campbell diagram.
+    for _ in 0..4 {
+        h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+        h.run_steps(2);
+    }
+    settle(&mut h);
+    assert_eq!(kxx(h.state()), k0);
+    let undone = first_critical(h.state());
+    assert!(
+        (undone - before).abs() <= 1e-9 * before,
+        "{undone} vs {before}"
+    );
+    // And redo brings the last edit back.
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    settle(&mut h);
+    assert_eq!(
+        match h.state().doc.bearings[0].kxx {
+            Coef::Constant(v) => v,
+            Coef::Table(_) => 0.0,
+        },
+        4.0 * k0
+    );
+}
+
+#[test]
+fn clicking_a_campbell_point_selects_that_mode() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    let (rect, sweep) = {
+        let a = h.state();
+        (
+            a.campbell_rect.expect("drawn"),
+            a.sweep.clone().expect("solved"),
+        )
+    };
+    // The fourth curve (a higher mode) at 70 % of the sweep.
+    let curve = &sweep.campbell.curves[3];
+    let i = curve.points.len() * 7 / 10;
+    let pt = curve.points[i].clone();
+    let ax = campbell_axes(rect, &sweep, SpeedUnit::Rpm);
+    let at = ax.to_screen(
+        SpeedUnit::Rpm.from_rad_s(pt.speed),
+        SpeedUnit::Rpm.from_rad_s(pt.wd),
+    );
+    click(&mut h, at);
+    settle(&mut h);
+    let app = h.state();
+    let sel = app.selection.expect("a selection");
+    assert_eq!((sel.curve, sel.point), (curve.id, i));
+    assert!((app.mode_speed - pt.speed).abs() < 1e-9);
+    let m = app.current_mode().expect("a mode");
+    assert!(
+        (m.wd - pt.wd).abs() <= 1e-6 * pt.wd,
+        "the selected mode ({} rad/s) must be the clicked point ({} rad/s)",
+        m.wd,
+        pt.wd
+    );
+    assert_eq!(m.whirl, pt.whirl);
+}
+
+fn click(h: &mut Harness<'_, WhirlApp>, pos: Pos2) {
+    h.hover_at(pos);
+    h.run_steps(1);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+        h.run_steps(1);
+    }
+}
+
+#[test]
+fn the_ui_keeps_drawing_while_a_slow_solve_runs() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.wait_for_solver(SOLVE);
+    app.solve_delay = Duration::from_millis(1500);
+    app.resolve();
+    let mut h = harness(app);
+    let start = Instant::now();
+    let mut frames_while_solving = 0;
+    while start.elapsed() < Duration::from_millis(1000) {
+        h.step();
+        if h.state().solving() {
+            frames_while_solving += 1;
+        }
+    }
+    assert!(
+        frames_while_solving >= 10,
+        "only {frames_while_solving} frames in 1 s while the solver was busy"
+    );
+    settle(&mut h);
+    assert!(!h.state().solving());
+}
+
+#[test]
+fn bad_edits_show_the_error_at_the_field_and_keep_the_last_solution() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    let good = h.state().sweep.clone().expect("solved");
+
+    // A negative outer diameter typed into station 1.
+    h.get_by_label("station 1 OD").set_value_accesskit(-0.05);
+    settle(&mut h);
+    {
+        let a = h.state();
+        let e = a.model_error.as_ref().expect("the edit is rejected");
+        assert_eq!(e.path.to_string(), "rotors[0].stations[1].od", "{e}");
+        assert!(Arc::ptr_eq(a.sweep.as_ref().expect("kept"), &good));
+    }
+    // The message is on screen next to the field.
+    h.get_by_label("must be positive (got -0.05)");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    settle(&mut h);
+    assert!(h.state().model_error.is_none());
+
+    // Deleting the last station leaves the right bearing on a node that no longer exists.
+    // (The lowest "del" button on screen is the last station's.)
+    let last = h
+        .get_all_by_label("del")
+        .max_by(|a, b| a.rect().top().total_cmp(&b.rect().top()))
+        .expect("station rows have del buttons");
+    let at = last.rect().center();
+    click(&mut h, at);
+    h.run_steps(2);
+    settle(&mut h);
+    let a = h.state();
+    let e = a
+        .model_error
+        .as_ref()
+        .expect("a bearing on a deleted node is an error");
+    assert!(e.path.to_string().starts_with("bearings[1]"), "{e}");
+    assert!(a.sweep.is_some());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Images: snapshots of each view, and checks that only a right picture passes.
+
+fn rendered(app: &mut WhirlApp, view: View, size: [u32; 2]) -> image::RgbaImage {
+    let mut off = Offscreen::new().expect("a wgpu adapter");
+    off.render(size, |ui| app.show_view(ui, view))
+        .expect("render")
+}
+
+fn solved(speed_rpm: f64) -> WhirlApp {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    app.mode_speed = SpeedUnit::Rpm.to_rad_s(speed_rpm);
+    app.resolve();
+    app.wait_for_solver(SOLVE);
+    app
+}
+
+fn near(c: [u8; 4], target: [f32; 4], tol: i32) -> bool {
+    (0..3).all(|k| (c[k] as i32 - (target[k] * 255.0) as i32).abs() <= tol)
+}
+
+fn count(img: &image::RgbaImage, target: [f32; 4]) -> usize {
+    img.pixels().filter(|p| near(p.0, target, 40)).count()
+}
+
+#[test]
+fn forward_and_backward_orbits_have_their_colours() {
+    let mut app = solved(4000.0);
+    let modes = app.modes.clone().expect("modes");
+    let bw = modes
+        .modes
+        .modes
+        .iter()
+        .position(|m| m.whirl.as_str() == "BW")
+        .expect("a BW mode");
+    let fw = modes
+        .modes
+        .modes
+        .iter()
+        .position(|m| m.whirl.as_str() == "FW")
+        .expect("a FW mode");
+    // Orbit pixels: what the picture gains when the orbits are switched on (the legend and
+    // the bearings have some of these colours too).
+    let mut orbit_pixels = |mode: usize| {
+        app.selected_mode = mode;
+        app.anim.orbits = false;
+        let off = rendered(&mut app, View::Mode, [640, 400]);
+        app.anim.orbits = true;
+        let on = rendered(&mut app, View::Mode, [640, 400]);
+        let gain = |c| count(&on, c) as i64 - count(&off, c) as i64;
+        (gain(palette::FORWARD), gain(palette::BACKWARD))
+    };
+    let (bf, bb) = orbit_pixels(bw);
+    let (ff, fb) = orbit_pixels(fw);
+    assert!(
+        bb > 100 && bf < 10,
+        "BW mode: {bb} backward, {bf} forward orbit pixels"
+    );
+    assert!(
+        ff > 100 && fb < 10,
+        "FW mode: {fb} backward, {ff} forward orbit pixels"
+    );
+}
+
+#[test]
+fn the_shaft_is_drawn_where_the_model_says() {
+    let mut app = solved(4000.0);
+    app.anim.amplitude = 0.0;
+    app.anim.orbits = false;
+    app.anim.ghost = false;
+    let size = [800u32, 500];
+    let img = rendered(&mut app, View::Mode, size);
+    let rect = app.scene_rect.expect("drawn");
+    let model = app.modes.as_ref().expect("modes").model.clone();
+    let mesh = whirl::scene::build(&model, None, &Default::default());
+    let px = |p: glam::Vec3| {
+        let q = app
+            .camera
+            .project(p, mesh.center, mesh.radius, [rect.width(), rect.height()]);
+        (rect.left() + q[0], rect.top() + q[1])
+    };
+    let bg = [250u8, 250, 252];
+    let is_bg = |x: f32, y: f32| {
+        let c = img.get_pixel(x.round() as u32, y.round() as u32).0;
+        (0..3).all(|k| (c[k] as i32 - bg[k] as i32).abs() <= 6)
+    };
+    let mut on = 0;
+    let mut checked = 0;
+    for s in &model.shafts {
+        let a = glam::Vec3::from_array(model.nodes[s.nodes[0]].pos.map(|v| v as f32));
+        let b = glam::Vec3::from_array(model.nodes[s.nodes[1]].pos.map(|v| v as f32));
+        // The middle of every element is covered by the shaft...
+        let (x, y) = px((a + b) / 2.0);
+        checked += 1;
+        if !is_bg(x, y) {
+            on += 1;
+        }
+        // ...and two shaft diameters above the axis (in y) is background where no disk is.
+        let up = glam::Vec3::Y * s.od[0] as f32 * 2.5;
+        let near_disk = model.disks.iter().any(|d| {
+            let c = glam::Vec3::from_array(model.nodes[d.node].pos.map(|v| v as f32));
+            (c - (a + b) / 2.0).length() < 0.2
+        });
+        if !near_disk {
+            let (x, y) = px((a + b) / 2.0 + up);
+            assert!(
+                is_bg(x, y),
+                "background expected off the shaft at ({x:.0}, {y:.0})"
+            );
+        }
+    }
+    assert_eq!(
+        on, checked,
+        "shaft pixels at {on} of {checked} element midpoints"
+    );
+}
+
+#[test]
+fn campbell_curves_cross_1x_at_the_critical_speeds() {
+    let mut app = solved(4000.0);
+    let size = [900u32, 600];
+    let img = rendered(&mut app, View::Campbell, size);
+    let sweep = app.sweep.clone().expect("solved");
+    let ax = campbell_axes(app.campbell_rect.expect("drawn"), &sweep, app.unit);
+    let u = app.unit;
+    // A pixel in the colour of a lateral curve (forward, backward, mixed, planar). Where a
+    // forward and a backward curve lie within a pixel of each other, either may be on top.
+    use whirl_solver::analysis::Whirl;
+    let curve_px = |x: i32, y: i32| {
+        let c = img.get_pixel(x as u32, y as u32).0;
+        [Whirl::Fw, Whirl::Bw, Whirl::Mx, Whirl::Ln]
+            .iter()
+            .any(|&w| {
+                let want = whirl::plots::whirl_color(w);
+                let rgb = [want.r(), want.g(), want.b()];
+                (0..3).all(|k| (c[k] as i32 - rgb[k] as i32).abs() <= 60)
+            })
+    };
+    let mut seen = 0;
+    // Axial and torsional curves are grey like the order line itself: only lateral critical
+    // speeds can be told apart by colour.
+    for cs in sweep
+        .criticals
+        .iter()
+        .filter(|c| c.order == 1.0 && c.whirl.is_lateral())
+    {
+        let p = ax.to_screen(u.from_rad_s(cs.speed), u.from_rad_s(cs.speed));
+        if !ax.rect.shrink(4.0).contains(p) {
+            continue;
+        }
+        seen += 1;
+        let hit = (-3..=3).any(|dx| (-3..=3).any(|dy| curve_px(p.x as i32 + dx, p.y as i32 + dy)));
+        assert!(
+            hit,
+            "no curve within 3 px of the 1X critical speed {} rad/s at {p:?}",
+            cs.speed
+        );
+    }
+    assert!(seen >= 3, "only {seen} critical speeds inside the plot");
+}
+
+fn compare_snapshot(name: &str, img: &image::RgbaImage) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots");
+    let path = dir.join(format!("{name}.png"));
+    if std::env::var_os("WHIRL_UPDATE_SNAPSHOTS").is_some() {
+        std::fs::create_dir_all(&dir).expect("snapshot dir");
+        img.save(&path).expect("write snapshot");
+        return;
+    }
+    let want = image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (WHIRL_UPDATE_SNAPSHOTS=1 writes it)",
+                path.display()
+            )
+        })
+        .to_rgba8();
+    assert_eq!(want.dimensions(), img.dimensions(), "{name}: size");
+    let differ = want
+        .pixels()
+        .zip(img.pixels())
+        .filter(|(a, b)| (0..3).any(|k| (a.0[k] as i32 - b.0[k] as i32).abs() > 48))
+        .count();
+    let total = (img.width() * img.height()) as usize;
+    if differ * 200 > total {
+        let out = std::env::temp_dir().join(format!("whirl-{name}-actual.png"));
+        let _ = img.save(&out);
+        panic!(
+            "{name}: {differ} of {total} pixels differ from {} (actual in {})",
+            path.display(),
+            out.display()
+        );
+    }
+}
+
+#[test]
+fn views_match_their_snapshots() {
+    let mut app = solved(4000.0);
+    app.selected_mode = whirl::app::first_forward(&app.modes.as_ref().expect("modes").modes.modes);
+    for (name, view) in [
+        ("mode", View::Mode),
+        ("campbell", View::Campbell),
+        ("stability", View::Stability),
+        ("nc2o", View::Nc2o),
+        ("app", View::App),
+    ] {
+        let img = rendered(&mut app, view, [960, 600]);
+        compare_snapshot(name, &img);
+    }
+}
