@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# Runs Whirl on its built-in default model (Friswell 5.9.1): complex modes at 4000 rpm.
+# Opens the Whirl workbench on its built-in default model (Friswell 5.9.1). Without a display it
+# says so and writes the default views as PNG files to whirl-views/ instead.
 # Extra arguments replace the default command, e.g. `scripts/run.sh check assets/models/jeffcott.toml`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/ensure-rust.sh
-if [ "$#" -eq 0 ]; then
-    set -- modes --speed 4000rpm
-fi
+source scripts/ensure-graphics.sh
 exec cargo run --release --quiet -p whirl -- "$@"

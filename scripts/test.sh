@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Runs every test of the workspace (solver unit tests, cross-crate validation, CLI contract),
-# after the formatting and lint checks.
+# Runs every test of the workspace (solver unit tests, cross-crate validation, CLI contract,
+# the workbench driven through egui_kittest and its off-screen images), after the formatting
+# and lint checks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/ensure-rust.sh
+source scripts/ensure-graphics.sh
 if cargo fmt --version >/dev/null 2>&1; then
     cargo fmt --all --check
 else

@@ -245,7 +245,7 @@ fn open_app(path: Option<&Path>) -> Result<String, Failure> {
     for view in ["app", "mode", "campbell", "stability", "nc2o"] {
         req.view = crate::app::View::parse(view).expect("known view");
         let file = dir.join(format!("{view}.png"));
-        let note = crate::render::render_file(&req, &file).map_err(user)?;
+        let note = crate::render::render_file(&req, &file).map_err(render_failure)?;
         out += &format!("wrote {} ({note})\n", file.display());
     }
     Ok(out.trim_end().to_owned())
@@ -308,10 +308,14 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
     }
     crate::render::render_file(&req, &a.out)
         .map(|note| format!("wrote {} ({note})", a.out.display()))
-        .map_err(|e| Failure {
-            code: 1,
-            message: format!("error: {e}"),
-        })
+        .map_err(render_failure)
+}
+
+fn render_failure(e: crate::render::RenderError) -> Failure {
+    match e {
+        crate::render::RenderError::User(m) => user(format!("error: {m}")),
+        crate::render::RenderError::Failed(m) => solver(m),
+    }
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], Failure> {
@@ -987,6 +991,8 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         format!("{} DOF, sparse", system.dofs.n()),
     ));
 
+    workbench_bench(runs, &mut cases)?;
+
     if json {
         let list: Vec<Value> = cases
             .iter()
@@ -1006,6 +1012,105 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
 }
 
 /// Median wall time of `runs` calls of `f`, in seconds.
+/// The workbench's figures: an edit to the model until the new Campbell diagram is back from the
+/// solver thread, and one frame of the 3D view off-screen.
+fn workbench_bench(
+    runs: usize,
+    cases: &mut Vec<(String, f64, f64, String)>,
+) -> Result<(), Failure> {
+    use crate::worker::{Job, Reply, Settings, Worker};
+    use std::time::Duration;
+    use whirl_solver::model::document::Coef;
+    let rpm = std::f64::consts::PI / 30.0;
+    let friswell = load_str(DEFAULT_MODEL, DEFAULT_NAME)
+        .map_err(|e| solver(e.to_string()))?
+        .0;
+    let compressor = whirl_solver::bench::compressor();
+    let top = 20000.0 * rpm;
+    let wide = Settings {
+        speeds: (0..101).map(|i| top * i as f64 / 100.0).collect(),
+        modes: 12,
+        ..Settings::default()
+    };
+    for (name, doc, settings, target) in [
+        (
+            "edit_to_campbell_friswell",
+            friswell,
+            Settings::default(),
+            0.15,
+        ),
+        ("edit_to_campbell_340dof_101", compressor.clone(), wide, 0.3),
+    ] {
+        let mut worker = Worker::start(std::sync::Arc::new(|| {}));
+        let mut id = 0;
+        let t = time_median(runs, || {
+            // A real edit each time: the first bearing's kxx changes.
+            id += 1;
+            let mut d = doc.clone();
+            if let Some(b) = d.bearings.first_mut() {
+                b.kxx = match &b.kxx {
+                    Coef::Constant(v) => Coef::Constant(v * (1.0 + 0.01 * id as f64)),
+                    c => c.clone(),
+                };
+            }
+            worker.submit(Job::Sweep {
+                id,
+                doc: Box::new(d),
+                settings: settings.clone(),
+                delay: Duration::ZERO,
+            });
+            let replies = worker.wait_idle(Duration::from_secs(600));
+            match replies.last() {
+                Some(Reply::Sweep(_)) => Ok(()),
+                Some(Reply::Failed { message, .. }) => Err(solver(message)),
+                Some(Reply::Invalid { error, .. }) => Err(solver(error)),
+                _ => Err(solver("the solver thread gave no answer")),
+            }
+        })?;
+        cases.push((
+            name.into(),
+            t,
+            target,
+            format!(
+                "{} speeds, solver thread incl. critical speeds",
+                settings.speeds.len()
+            ),
+        ));
+        eprintln!("bench: {name} {t:.4} s");
+    }
+
+    // One frame of the 3D view at 1280x720: geometry, the wgpu passes and the read-back.
+    let mut req = crate::render::Request::new(compressor);
+    req.view = crate::app::View::Mode;
+    req.speed = Some(10000.0 * rpm);
+    let mut app = crate::render::solved_app(&req).map_err(render_failure)?;
+    match crate::offscreen::Offscreen::new() {
+        Ok(mut off) => {
+            let adapter = off.adapter();
+            let mut k = 0;
+            crate::render::draw(&mut off, &mut app, &req).map_err(solver)?;
+            let t = time_median(runs.max(5), || {
+                k += 1;
+                app.anim.phase = 0.2 * k as f64;
+                crate::render::draw(&mut off, &mut app, &req)
+                    .map(drop)
+                    .map_err(solver)
+            })?;
+            cases.push((
+                "view3d_340dof_1280x720_frame".into(),
+                t,
+                1.0 / 15.0,
+                format!(
+                    "{adapter}; {:.0} fps, counting three egui passes and the read-back",
+                    1.0 / t
+                ),
+            ));
+        }
+        Err(e) => eprintln!("bench: no 3D figure: {e}"),
+    }
+    Ok(())
+}
+
 fn time_median(runs: usize, mut f: impl FnMut() -> Result<(), Failure>) -> Result<f64, Failure> {
     let mut times = Vec::with_capacity(runs);
     for _ in 0..runs {

@@ -11,6 +11,23 @@ use whirl_solver::model::Document;
 use crate::app::{View, WhirlApp, first_forward};
 use crate::offscreen::Offscreen;
 
+/// Why a render failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RenderError {
+    /// The model or an argument is at fault (exit status 2).
+    User(String),
+    /// No adapter, a GPU or file error (exit status 1).
+    Failed(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::User(m) | RenderError::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
 /// What to render.
 #[derive(Debug, Clone)]
 pub struct Request {
@@ -50,7 +67,7 @@ impl Request {
 
 /// The app solved for a request, ready to draw (no window; the solver thread still does the
 /// solving).
-pub fn solved_app(req: &Request) -> Result<WhirlApp, String> {
+pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
     let mut app = WhirlApp::new(req.doc.clone(), None, Arc::new(|| {}));
     app.anim.playing = false;
     let n = app.settings.speeds.len().max(2);
@@ -63,18 +80,18 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, String> {
     app.resolve();
     app.wait_for_solver(Duration::from_secs(300));
     if let Some(e) = &app.model_error {
-        return Err(format!("model error: {e}"));
+        return Err(RenderError::User(format!("model error: {e}")));
     }
     if let Some(e) = &app.solve_error {
-        return Err(e.clone());
+        return Err(RenderError::Failed(e.clone()));
     }
     let count = app.modes.as_ref().map_or(0, |m| m.modes.modes.len());
     match req.mode {
         Some(m) if m >= count => {
-            return Err(format!(
+            return Err(RenderError::User(format!(
                 "--mode {m}: there are {count} modes at this speed (0 to {})",
                 count.saturating_sub(1)
-            ));
+            )));
         }
         Some(m) => app.selected_mode = m,
         None => {
@@ -94,24 +111,26 @@ pub fn draw(off: &mut Offscreen, app: &mut WhirlApp, req: &Request) -> Result<Rg
 }
 
 /// Renders to `out` (PNG, or GIF when `req.frames` is set); returns a note with the timing.
-pub fn render_file(req: &Request, out: &Path) -> Result<String, String> {
+pub fn render_file(req: &Request, out: &Path) -> Result<String, RenderError> {
     let start = Instant::now();
-    let mut off = Offscreen::new()?;
     let mut app = solved_app(req)?;
-    let shown = |e: image::ImageError| format!("{}: {e}", out.display());
+    let mut off = Offscreen::new().map_err(RenderError::Failed)?;
+    let shown = |e: image::ImageError| RenderError::Failed(format!("{}: {e}", out.display()));
+    let failed = RenderError::Failed;
     match req.frames {
         None => {
-            let img = draw(&mut off, &mut app, req)?;
+            let img = draw(&mut off, &mut app, req).map_err(failed)?;
             img.save(out).map_err(shown)?;
         }
         Some(n) => {
             use image::codecs::gif::{GifEncoder, Repeat};
-            let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let file = std::fs::File::create(out)
+                .map_err(|e| RenderError::Failed(format!("{}: {e}", out.display())))?;
             let mut enc = GifEncoder::new_with_speed(std::io::BufWriter::new(file), 10);
             enc.set_repeat(Repeat::Infinite).map_err(shown)?;
             for k in 0..n {
                 app.anim.phase = std::f64::consts::TAU * (req.phase + k as f64 / n as f64);
-                let img = draw(&mut off, &mut app, req)?;
+                let img = draw(&mut off, &mut app, req).map_err(failed)?;
                 let frame = image::Frame::from_parts(
                     img,
                     0,

@@ -322,11 +322,10 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
     };
     let start = Instant::now();
     let system = System::assemble(&model);
-    let method = if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
-        Method::Sparse
-    } else {
-        Method::Dense
-    };
+    // The sparse solver at every size: on the built-in 42-DOF model it sweeps 5× faster than
+    // dense QZ and gives the same curves (tests/campbell.rs compares them on every shipped
+    // model); rigid-body modes, which it skips, have no place on a Campbell diagram.
+    let method = Method::Sparse;
     let opts = CampbellOptions {
         modes: settings.modes,
         threshold: settings.threshold,

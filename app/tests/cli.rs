@@ -352,3 +352,137 @@ fn critical_reports_clamped_tables() {
     assert!((c["speed_rad_s"].as_f64().unwrap() - (1e6f64 / 10.0).sqrt()).abs() < 1e-6);
     assert_eq!(c["clamped_bearings"][0], "shaft");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Off-screen rendering.
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("whirl-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// Pixels that differ from the image's most common colour (the background).
+fn non_background(img: &image::RgbaImage) -> usize {
+    let mut counts = std::collections::HashMap::new();
+    for p in img.pixels() {
+        *counts.entry(p.0).or_insert(0usize) += 1;
+    }
+    let background = counts.values().copied().max().unwrap_or(0);
+    (img.width() * img.height()) as usize - background
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_size() {
+    let dir = temp_dir("png");
+    let out = dir.join("campbell.png");
+    let o = whirl(&[
+        "render",
+        "assets/models/friswell_5_9_5.toml",
+        "--view",
+        "campbell",
+        "--size",
+        "640x400",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("wrote "), "{}", stdout(&o));
+    let img = image::open(&out).expect("a PNG").to_rgba8();
+    assert_eq!(img.dimensions(), (640, 400));
+    // Axes, curves and labels: far more than a blank picture.
+    assert!(
+        non_background(&img) > 5_000,
+        "{} drawn pixels",
+        non_background(&img)
+    );
+}
+
+#[test]
+fn render_gif_has_one_frame_per_phase_step() {
+    use image::AnimationDecoder;
+    let dir = temp_dir("gif");
+    let out = dir.join("whirl.gif");
+    let o = whirl(&[
+        "render",
+        "--view",
+        "mode",
+        "--speed",
+        "4000rpm",
+        "--frames",
+        "4",
+        "--size",
+        "320x240",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = std::io::BufReader::new(std::fs::File::open(&out).expect("gif"));
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .expect("a GIF")
+        .into_frames()
+        .collect_frames()
+        .expect("frames");
+    assert_eq!(frames.len(), 4);
+    // The rotor moves between frames.
+    assert_ne!(frames[0].buffer().as_raw(), frames[1].buffer().as_raw());
+}
+
+#[test]
+fn render_rejects_bad_arguments_with_status_2() {
+    let dir = temp_dir("bad");
+    let out = dir.join("x.png");
+    let out = out.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["render", "--view", "bogus", "--out", out],
+            "--view 'bogus'",
+        ),
+        (
+            vec!["render", "--size", "10x10", "--out", out],
+            "--size '10x10'",
+        ),
+        (
+            vec!["render", "--size", "wide", "--out", out],
+            "--size 'wide'",
+        ),
+        (vec!["render", "--phase", "2", "--out", out], "--phase '2'"),
+        (
+            vec!["render", "--view", "mode", "--mode", "999", "--out", out],
+            "--mode 999",
+        ),
+        (
+            vec!["render", "--frames", "3", "--out", out],
+            "--frames needs a .gif",
+        ),
+        (vec!["render", "--speed", "fast", "--out", out], "--speed"),
+        (
+            vec!["render", "no/such/model.toml", "--out", out],
+            "no/such/model.toml",
+        ),
+    ] {
+        let o = whirl(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn without_a_display_the_default_command_writes_the_default_views() {
+    let dir = temp_dir("headless");
+    let o = Command::new(env!("CARGO_BIN_EXE_whirl"))
+        .current_dir(&dir)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run whirl");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no display"), "{}", stderr(&o));
+    for view in ["app", "mode", "campbell", "stability", "nc2o"] {
+        let p = dir.join("whirl-views").join(format!("{view}.png"));
+        let img = image::open(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert_eq!(img.width(), 1280);
+    }
+}
