@@ -103,6 +103,7 @@ enum Picked {
     Open(PathBuf),
     SaveAs(PathBuf),
     Export(PathBuf, ExportKind),
+    ViewPng(PathBuf, View),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,6 +144,8 @@ pub struct WhirlApp {
     pub mode_speed: f64,
     /// Index into the modes of the selected one.
     pub selected_mode: usize,
+    /// The user chose the mode (else the first forward one is shown).
+    pub mode_picked: bool,
     /// Display unit.
     pub unit: SpeedUnit,
     /// Animation.
@@ -160,6 +163,7 @@ pub struct WhirlApp {
     /// Recovery file written after edits.
     pub autosave: Option<PathBuf>,
     last_autosave: Option<Instant>,
+    autosaved: Option<Document>,
     /// Frames drawn so far.
     pub frames: u64,
     /// A slow-solve delay given to every sweep (tests; demos).
@@ -171,6 +175,14 @@ pub struct WhirlApp {
     /// Where the Campbell diagram was last drawn.
     pub campbell_rect: Option<egui::Rect>,
     confirm_discard: Option<PathBuf>,
+    /// A window close waits on the unsaved-changes prompt.
+    pub confirm_close: bool,
+    allow_close: bool,
+    /// Work found in the recovery file at start, offered back.
+    pub recovery_offer: Option<Document>,
+    renders: Option<Receiver<String>>,
+    /// Excitation orders as typed.
+    orders_text: String,
     dialogs: Option<Receiver<Picked>>,
     screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
     right_tab: View,
@@ -208,6 +220,7 @@ impl WhirlApp {
             selection: None,
             mode_speed: DEFAULT_MODE_SPEED,
             selected_mode: 0,
+            mode_picked: false,
             unit: SpeedUnit::Rpm,
             anim: Animation::default(),
             camera: Camera::default(),
@@ -217,12 +230,18 @@ impl WhirlApp {
             recent: Vec::new(),
             autosave: None,
             last_autosave: None,
+            autosaved: None,
             frames: 0,
             solve_delay: Duration::ZERO,
             status: String::new(),
             scene_rect: None,
             campbell_rect: None,
             confirm_discard: None,
+            confirm_close: false,
+            allow_close: false,
+            recovery_offer: None,
+            renders: None,
+            orders_text: "1".into(),
             dialogs: None,
             screenshots: None,
             right_tab: View::Stability,
@@ -297,6 +316,7 @@ impl WhirlApp {
                         .is_none()
                 {
                     self.selection = None;
+                    self.mode_picked = false;
                 }
                 self.sweep = Some(Arc::new(*s));
             }
@@ -329,7 +349,7 @@ impl WhirlApp {
                 self.selected_mode = self
                     .selected_mode
                     .min(m.modes.modes.len().saturating_sub(1));
-                if self.selection.is_none() && self.frames == 0 {
+                if self.selection.is_none() && !self.mode_picked {
                     self.selected_mode = first_forward(&m.modes.modes);
                 }
             }
@@ -418,7 +438,11 @@ impl WhirlApp {
                 self.recent.retain(|p| p != path);
                 self.recent.insert(0, path.to_owned());
                 self.recent.truncate(8);
+                if self.autosave.is_some() {
+                    save_recent(&self.recent);
+                }
                 self.selection = None;
+                self.mode_picked = false;
                 self.mode_speed = DEFAULT_MODE_SPEED;
                 self.camera = Camera::default();
                 self.status = format!("opened {}", path.display());
@@ -476,6 +500,20 @@ impl WhirlApp {
             let _ = std::fs::write(p, text);
         }
         self.last_autosave = Some(Instant::now());
+        self.autosaved = Some(self.doc.clone());
+    }
+
+    /// Writes the recovery file at most every 5 s while there are unsaved changes.
+    fn autosave_due(&mut self) {
+        if self.autosave.is_some()
+            && self.dirty()
+            && self.autosaved.as_ref() != Some(&self.doc)
+            && self
+                .last_autosave
+                .is_none_or(|t| t.elapsed() > Duration::from_secs(5))
+        {
+            self.autosave_now();
+        }
     }
 
     fn shortcuts(&mut self, ui: &Ui) {
@@ -599,6 +637,10 @@ impl WhirlApp {
     }
 
     fn poll_dialogs(&mut self) {
+        if let Some(msg) = self.renders.as_ref().and_then(|rx| rx.try_recv().ok()) {
+            self.status = msg;
+            self.renders = None;
+        }
         let Some(rx) = &self.dialogs else { return };
         let Ok(p) = rx.try_recv() else { return };
         self.dialogs = None;
@@ -615,6 +657,7 @@ impl WhirlApp {
                     self.status = format!("could not save: {e}");
                 }
             }
+            Picked::ViewPng(p, view) => self.export_view(p, view),
             Picked::Export(p, kind) => {
                 let r = self
                     .export(kind)
@@ -625,6 +668,46 @@ impl WhirlApp {
                 };
             }
         }
+    }
+
+    fn dialog_view_png(&mut self, view: View) {
+        let (tx, rx) = channel();
+        self.dialogs = Some(rx);
+        std::thread::spawn(move || {
+            if let Some(p) = rfd::FileDialog::new()
+                .add_filter("PNG", &["png"])
+                .set_file_name("whirl.png")
+                .save_file()
+            {
+                let _ = tx.send(Picked::ViewPng(p, view));
+            }
+        });
+    }
+
+    /// Renders one view off-screen on a thread (the same pipelines, its own GPU context) and
+    /// writes it to `path`.
+    fn export_view(&mut self, path: PathBuf, view: View) {
+        let mut req = crate::render::Request::new(self.doc.clone());
+        req.view = view;
+        req.speed = Some(self.mode_speed);
+        req.mode = Some(self.selected_mode);
+        req.phase = self.anim.phase / std::f64::consts::TAU;
+        req.max_speed = self
+            .settings
+            .speeds
+            .last()
+            .copied()
+            .unwrap_or(req.max_speed);
+        let (tx, rx) = channel();
+        self.renders = Some(rx);
+        self.status = format!("rendering {}…", path.display());
+        std::thread::spawn(move || {
+            let msg = match crate::render::render_file(&req, &path) {
+                Ok(note) => format!("wrote {} ({note})", path.display()),
+                Err(e) => format!("could not render {}: {e}", path.display()),
+            };
+            let _ = tx.send(msg);
+        });
     }
 
     fn export(&self, kind: ExportKind) -> Result<String, String> {
@@ -740,6 +823,8 @@ impl WhirlApp {
             );
         });
         self.discard_prompt(ui);
+        self.close_prompt(ui);
+        self.recovery_prompt(ui);
 
         // Edits: one undo step per gesture (a drag or a focused text field), then a new solve.
         let gesture = ui.input(|i| i.pointer.any_down()) || ui.memory(|m| m.focused().is_some());
@@ -759,8 +844,11 @@ impl WhirlApp {
         } else if !gesture {
             self.editing = false;
         }
+        self.autosave_due();
         if self.solving() || self.anim.playing {
             ui.ctx().request_repaint();
+        } else if self.dirty() && self.autosaved.as_ref() != Some(&self.doc) {
+            ui.ctx().request_repaint_after(Duration::from_secs(5));
         }
     }
 
@@ -779,6 +867,98 @@ impl WhirlApp {
             } else {
                 self.open(p);
             }
+        }
+    }
+
+    fn close_prompt(&mut self, ui: &mut Ui) {
+        if ui.input(|i| i.viewport().close_requested()) && self.dirty() && !self.allow_close {
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm_close = true;
+        }
+        if !self.confirm_close {
+            return;
+        }
+        let mut choice = None;
+        egui::Window::new("Quit with unsaved changes?")
+            .collapsible(false)
+            .resizable(false)
+            .show(ui.ctx(), |ui| {
+                ui.label("The model has changes that are not saved.");
+                ui.horizontal(|ui| {
+                    if ui.button("Save and quit").clicked() {
+                        choice = Some(0);
+                    }
+                    if ui.button("Quit without saving").clicked() {
+                        choice = Some(1);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        choice = Some(2);
+                    }
+                });
+            });
+        match choice {
+            Some(0) => {
+                self.save();
+                if !self.dirty() {
+                    self.allow_close = true;
+                    ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+                self.confirm_close = false;
+            }
+            Some(1) => {
+                // Discarded on purpose: nothing to recover next time.
+                self.saved = self.doc.clone();
+                if let Some(p) = &self.autosave {
+                    let _ = std::fs::remove_file(p);
+                }
+                self.allow_close = true;
+                self.confirm_close = false;
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            Some(_) => self.confirm_close = false,
+            None => {}
+        }
+    }
+
+    fn recovery_prompt(&mut self, ui: &mut Ui) {
+        if self.recovery_offer.is_none() {
+            return;
+        }
+        let mut choice = None;
+        egui::Window::new("Recover unsaved work?")
+            .collapsible(false)
+            .resizable(false)
+            .show(ui.ctx(), |ui| {
+                let p = self
+                    .autosave
+                    .as_ref()
+                    .map_or(String::new(), |p| p.display().to_string());
+                ui.label(format!("A model with unsaved changes was found in {p}."));
+                ui.horizontal(|ui| {
+                    if ui.button("Restore it").clicked() {
+                        choice = Some(true);
+                    }
+                    if ui.button("Discard it").clicked() {
+                        choice = Some(false);
+                    }
+                });
+            });
+        match choice {
+            Some(true) => {
+                if let Some(d) = self.recovery_offer.take() {
+                    self.push_undo();
+                    self.doc = d;
+                    self.resolve();
+                }
+            }
+            Some(false) => {
+                self.recovery_offer = None;
+                if let Some(p) = &self.autosave {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            None => {}
         }
     }
 
@@ -846,6 +1026,7 @@ impl WhirlApp {
                                     self.saved = doc;
                                     self.path = None;
                                     self.selection = None;
+                                    self.mode_picked = false;
                                     self.mode_speed = DEFAULT_MODE_SPEED;
                                     self.camera = Camera::default();
                                     self.resolve();
@@ -865,7 +1046,20 @@ impl WhirlApp {
                 if ui.button("Export modes (CSV)…").clicked() {
                     self.dialog_export(ExportKind::ModesCsv);
                 }
-                if ui.button("Screenshot (PNG)").clicked() {
+                ui.menu_button("Export view (PNG)", |ui| {
+                    for (name, v) in [
+                        ("3D whirl view", View::Mode),
+                        ("Campbell diagram", View::Campbell),
+                        ("Stability diagram", View::Stability),
+                        ("NC2O matrix", View::Nc2o),
+                        ("Mode table", View::Table),
+                    ] {
+                        if ui.button(name).clicked() {
+                            self.dialog_view_png(v);
+                        }
+                    }
+                });
+                if ui.button("Screenshot of the window (PNG)").clicked() {
                     let (tx, rx) = channel();
                     self.screenshots = Some(rx);
                     ui.ctx()
@@ -944,6 +1138,7 @@ impl WhirlApp {
         let mut n = self.settings.speeds.len();
         let mut modes = self.settings.modes;
         let old = (top, n, modes);
+        let mut orders: Option<Vec<f64>> = None;
         egui::Grid::new("analysis").show(ui, |ui| {
             ui.label("Top speed");
             ui.add(
@@ -958,6 +1153,29 @@ impl WhirlApp {
             ui.end_row();
             ui.label("Tracked modes");
             ui.add(egui::DragValue::new(&mut modes).range(1..=60).speed(0.2));
+            ui.end_row();
+            ui.label("Orders");
+            let r = ui
+                .add(egui::TextEdit::singleline(&mut self.orders_text).desired_width(80.0))
+                .on_hover_text(
+                    "Excitation orders of the order lines and critical speeds, e.g. 1, 2, 0.5",
+                );
+            if r.changed() {
+                let parsed: Result<Vec<f64>, _> = self
+                    .orders_text
+                    .split([',', ' '])
+                    .filter(|t| !t.trim().is_empty())
+                    .map(|t| t.trim().parse::<f64>())
+                    .collect();
+                match parsed {
+                    Ok(v) if !v.is_empty() && v.iter().all(|n| n.is_finite() && *n > 0.0) => {
+                        orders = Some(v);
+                    }
+                    _ => {
+                        ui.colored_label(Color32::RED, "positive numbers, e.g. 1, 2");
+                    }
+                }
+            }
             ui.end_row();
             ui.label("Operating range");
             ui.horizontal(|ui| {
@@ -980,6 +1198,12 @@ impl WhirlApp {
             });
             ui.end_row();
         });
+        if let Some(o) = orders
+            && o != self.settings.orders
+        {
+            self.settings.orders = o;
+            self.resolve();
+        }
         if (top, n, modes) != old {
             let top = u.to_rad_s(top);
             let n = n.max(2);
@@ -1018,7 +1242,10 @@ impl WhirlApp {
                 .width(220.0)
                 .show_ui(ui, |ui| {
                     for (i, l) in list.iter().enumerate() {
-                        ui.selectable_value(&mut self.selected_mode, i, l);
+                        if ui.selectable_value(&mut self.selected_mode, i, l).clicked() {
+                            self.mode_picked = true;
+                            self.scene_cache = None;
+                        }
                     }
                 });
             let play = if self.anim.playing { "Pause" } else { "Play" };
@@ -1282,6 +1509,7 @@ impl WhirlApp {
                 let selected = i == self.selected_mode;
                 if ui.selectable_label(selected, i.to_string()).clicked() {
                     self.selected_mode = i;
+                    self.mode_picked = true;
                     self.scene_cache = None;
                 }
                 ui.label(format!("{:.3}", u.from_rad_s(md.wd)));
@@ -1341,8 +1569,30 @@ impl eframe::App for WindowApp {
     fn on_exit(&mut self) {
         if self.0.dirty() {
             self.0.autosave_now();
+        } else if let Some(p) = &self.0.autosave {
+            let _ = std::fs::remove_file(p);
         }
     }
+}
+
+fn recent_path() -> PathBuf {
+    recovery_path().with_file_name("recent.txt")
+}
+
+/// The recently opened files remembered from earlier sessions (those that still exist).
+pub fn load_recent() -> Vec<PathBuf> {
+    std::fs::read_to_string(recent_path())
+        .unwrap_or_default()
+        .lines()
+        .map(PathBuf::from)
+        .filter(|p| p.is_file())
+        .take(8)
+        .collect()
+}
+
+fn save_recent(list: &[PathBuf]) {
+    let text: Vec<String> = list.iter().map(|p| p.display().to_string()).collect();
+    let _ = std::fs::write(recent_path(), text.join("\n"));
 }
 
 /// The recovery file next to the user's data.
@@ -1377,7 +1627,19 @@ pub fn run_window(doc: Document, path: Option<PathBuf>) -> Result<(), String> {
             if let Some(dir) = rec.parent() {
                 let _ = std::fs::create_dir_all(dir);
             }
+            if let Ok(text) = std::fs::read_to_string(&rec)
+                && let Ok(d) = parse_document(&text, &rec.display().to_string())
+                && d != app.doc
+            {
+                app.recovery_offer = Some(d);
+            }
             app.autosave = Some(rec);
+            let mut recent = load_recent();
+            if let Some(p) = &app.path {
+                recent.retain(|q| q != p);
+                recent.insert(0, p.clone());
+            }
+            app.recent = recent;
             Ok(Box::new(WindowApp(app)))
         }),
     )

@@ -282,7 +282,7 @@ pub fn build(model: &FeModel, mode: Option<&Mode>, opts: &SceneOptions) -> Mesh 
         let r = disk_radius(d.m, d.ip);
         let e = v3(model.rotors[d.rotor].frame.e).normalize_or_zero();
         let axis = (e + rot[d.node].cross(e)).normalize_or_zero();
-        let half = (0.04 * length).min(0.3 * r).max(1e-4);
+        let half = (0.025 * length).min(0.2 * r).max(1e-4);
         let c = at(d.node);
         mesh.tube(c - axis * half, c + axis * half, r, r, palette::DISK);
         if opts.ghost && mode.is_some() {

@@ -428,3 +428,73 @@ fn views_match_their_snapshots() {
         compare_snapshot(name, &img);
     }
 }
+
+#[test]
+fn the_window_opens_solved_on_the_first_forward_mode() {
+    let mut h = harness(WhirlApp::with_default_model(Arc::new(|| {})));
+    settle(&mut h);
+    let app = h.state();
+    assert!(app.sweep.is_some() && app.modes.is_some());
+    let m = app.current_mode().expect("a mode");
+    assert_eq!(m.whirl.as_str(), "FW");
+    let first_fw = app
+        .modes
+        .as_ref()
+        .expect("modes")
+        .modes
+        .modes
+        .iter()
+        .find(|m| m.whirl.as_str() == "FW")
+        .expect("a FW mode");
+    assert_eq!(m.wd, first_fw.wd);
+    // It animates: the phase moves from frame to frame.
+    let p0 = app.anim.phase;
+    h.run_steps(3);
+    assert_ne!(h.state().anim.phase, p0);
+}
+
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn dropping_a_model_file_opens_and_solves_it() {
+    let mut h = harness(WhirlApp::with_default_model(Arc::new(|| {})));
+    settle(&mut h);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/models/friswell_5_9_5.toml")
+        .canonicalize()
+        .expect("the model exists");
+    h.input_mut()
+        .dropped_files
+        .push(Arc::new(Dropped(path.clone())));
+    settle(&mut h);
+    let app = h.state();
+    assert_eq!(app.path.as_deref(), Some(path.as_path()));
+    assert!(app.doc.title.contains("5.9.5"), "{}", app.doc.title);
+    assert_eq!(app.recent.first(), Some(&path));
+    // Damped bearings: the modes on screen carry damping now.
+    let m = app.current_mode().expect("a mode");
+    assert!(m.zeta > 1e-3, "ζ = {}", m.zeta);
+    // A broken file is reported and the open model stays.
+    let dir = std::env::temp_dir().join(format!("whirl-drop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("broken.toml");
+    std::fs::write(&bad, "format = \"whirl/1\"\n[[rotors]]\nname = 3\n").expect("write");
+    h.input_mut()
+        .dropped_files
+        .push(Arc::new(Dropped(bad.clone())));
+    settle(&mut h);
+    let app = h.state();
+    assert_eq!(app.path.as_deref(), Some(path.as_path()));
+    assert!(app.status.contains("broken.toml"), "{}", app.status);
+}
