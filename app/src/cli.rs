@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use serde_json::{Value, json};
+use whirl_solver::analysis::response::{self, Probe, Response, ResponseMethod, ResponseOptions};
 use whirl_solver::analysis::{self, ModeOptions, Modes};
 use whirl_solver::assembly::System;
 use whirl_solver::model::{Document, FeModel, load_file, load_str};
@@ -94,6 +95,12 @@ enum Command {
         #[arg(long, default_value = "5")]
         runs: String,
     },
+    /// Synchronous unbalance response over a speed range: amplitude and phase at probes, peaks
+    /// with their amplification factors (API 684 half-power method).
+    Unbalance(UnbalanceArgs),
+    /// Frequency response function at a fixed rotor speed: a unit force at one DOF, the
+    /// response at another.
+    Frf(FrfArgs),
     /// Opens the workbench window on a model.
     App {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -109,6 +116,65 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Arguments of `whirl unbalance`.
+#[derive(clap::Args)]
+struct UnbalanceArgs {
+    /// Model file (whirl/1 TOML) with `[[unbalances]]`.
+    model: PathBuf,
+    /// Speed range start:stop:count, e.g. 0:10000rpm:401.
+    #[arg(long, default_value = "0:10000rpm:401")]
+    speeds: String,
+    /// Output DOF NODE:x|y|z (repeatable); default: x and y at every disk and unbalance node.
+    #[arg(long)]
+    probe: Vec<String>,
+    /// Operating speed range MIN:MAX with a unit (e.g. 3000:3600rpm), for separation margins.
+    #[arg(long)]
+    operating: Option<String>,
+    /// Solver: direct (the full dynamic stiffness) or modal (a reduced basis).
+    #[arg(long, default_value = "direct")]
+    method: String,
+    /// Modes in the modal basis.
+    #[arg(long, default_value = "20")]
+    modes: String,
+    /// Print one JSON object.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Write speed, amplitude and phase of every probe to a CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+/// Arguments of `whirl frf`.
+#[derive(clap::Args)]
+struct FrfArgs {
+    /// Model file (whirl/1 TOML).
+    model: PathBuf,
+    /// Rotor (reference) speed with a unit.
+    #[arg(long, default_value = "0rpm")]
+    speed: String,
+    /// Excitation frequencies start:stop:count, e.g. 0:500Hz:1001.
+    #[arg(long, default_value = "0:500Hz:1001")]
+    freqs: String,
+    /// Force input DOF NODE:x|y|z.
+    #[arg(long)]
+    input: String,
+    /// Response DOF NODE:x|y|z (repeatable).
+    #[arg(long, required = true)]
+    output: Vec<String>,
+    /// Solver: direct or modal.
+    #[arg(long, default_value = "direct")]
+    method: String,
+    /// Modes in the modal basis.
+    #[arg(long, default_value = "20")]
+    modes: String,
+    /// Print one JSON object.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Write frequency, amplitude and phase to a CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
 }
 
 /// Arguments of `whirl render`.
@@ -174,6 +240,8 @@ pub fn run() -> ExitCode {
     let command = cli.command.unwrap_or(Command::App { model: None });
     let result = match command {
         Command::App { model } => open_app(model.as_deref()),
+        Command::Unbalance(args) => unbalance(&args),
+        Command::Frf(args) => frf(&args),
         Command::Render(args) => render(&args),
         Command::Check { model } => check(model.as_deref()),
         Command::Modes {
@@ -215,6 +283,234 @@ pub fn run() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+fn parse_probe(model: &FeModel, flag: &str, s: &str) -> Result<Probe, Failure> {
+    let bad = |why: &str| user(format!("error: {flag} '{s}': {why}"));
+    let (node, dir) = s
+        .rsplit_once(':')
+        .ok_or_else(|| bad("expected NODE:x, NODE:y or NODE:z"))?;
+    let dir = match dir.trim() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        _ => return Err(bad("the direction must be x, y or z")),
+    };
+    let node = model
+        .node_index(node.trim())
+        .ok_or_else(|| bad("no node of that name in the model"))?;
+    Ok(Probe { node, dir })
+}
+
+fn parse_response_method(method: &str, modes: &str) -> Result<ResponseOptions, Failure> {
+    let method = match method {
+        "direct" => ResponseMethod::Direct,
+        "modal" => ResponseMethod::Modal {
+            modes: parse_positive("--modes", modes)?,
+        },
+        _ => {
+            return Err(user(format!(
+                "error: --method '{method}': expected direct or modal"
+            )));
+        }
+    };
+    Ok(ResponseOptions { method })
+}
+
+fn probe_name(model: &FeModel, p: Probe) -> String {
+    format!("{}:{}", model.nodes[p.node].name, p.dir_name())
+}
+
+/// Probes as JSON and CSV, and the peak list (shared by unbalance and frf).
+fn response_output(
+    model: &FeModel,
+    resp: &Response,
+    probes: &[Probe],
+    operating: Option<(f64, f64)>,
+    axis_key: &str,
+    json: bool,
+    csv: Option<&Path>,
+) -> Result<String, Failure> {
+    let data: Vec<(Probe, Vec<f64>, Vec<f64>)> = probes
+        .iter()
+        .map(|&p| {
+            let (a, ph) = resp.probe(p);
+            (p, a, ph)
+        })
+        .collect();
+    let mut peak_list = Vec::new();
+    for (p, a, _) in &data {
+        for pk in response::peaks(&resp.axis, a, operating) {
+            peak_list.push((*p, pk));
+        }
+    }
+    if let Some(file) = csv {
+        let mut out = axis_key.to_owned();
+        for (p, _, _) in &data {
+            let n = probe_name(model, *p);
+            out += &format!(",{n} amplitude_m,{n} phase_rad");
+        }
+        out.push('\n');
+        for (i, x) in resp.axis.iter().enumerate() {
+            out += &x.to_string();
+            for (_, a, ph) in &data {
+                out += &format!(",{},{}", a[i], ph[i]);
+            }
+            out.push('\n');
+        }
+        std::fs::write(file, out)
+            .map_err(|e| user(format!("error: --csv {}: {e}", file.display())))?;
+    }
+    if json {
+        let probes: Vec<Value> = data
+            .iter()
+            .map(|(p, a, ph)| {
+                json!({"node": model.nodes[p.node].name, "dir": p.dir_name(), "amplitude_m": a, "phase_rad": ph})
+            })
+            .collect();
+        let peaks: Vec<Value> = peak_list
+            .iter()
+            .map(|(p, k)| {
+                json!({
+                    "probe": probe_name(model, *p),
+                    "speed_rad_s": k.speed,
+                    "amplitude_m": k.amplitude,
+                    "amplification_factor": k.amplification_factor,
+                    "half_power_rad_s": [k.half_power.0, k.half_power.1],
+                    "separation_margin_pct": k.separation_margin,
+                })
+            })
+            .collect();
+        let mut v =
+            json!({"probes": probes, "peaks": peaks, "clamped_bearings": resp.clamped_bearings});
+        v[axis_key] = json!(resp.axis);
+        return Ok(v.to_string());
+    }
+    let rpm = |w: f64| SpeedUnit::Rpm.from_rad_s(w);
+    let mut out = String::new();
+    for (p, a, _) in &data {
+        let (i, m) = a
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+        out += &format!(
+            "{:<14} largest {:.4e} m at {:.1} rad/s ({:.0} rpm)\n",
+            probe_name(model, *p),
+            m,
+            resp.axis[i],
+            rpm(resp.axis[i])
+        );
+    }
+    out += &format!(
+        "\n{:<14} {:>12} {:>10} {:>12} {:>8} {:>8}\n",
+        "peaks", "rad/s", "rpm", "amplitude", "AF", "SM %"
+    );
+    if peak_list.is_empty() {
+        out += "(none: no maximum with both half-power points in the range)\n";
+    }
+    for (p, k) in &peak_list {
+        out += &format!(
+            "{:<14} {:>12.2} {:>10.0} {:>12.4e} {:>8.2} {:>8}\n",
+            probe_name(model, *p),
+            k.speed,
+            rpm(k.speed),
+            k.amplitude,
+            k.amplification_factor,
+            k.separation_margin
+                .map_or("-".into(), |m| format!("{m:.1}"))
+        );
+    }
+    if !resp.clamped_bearings.is_empty() {
+        out += &format!(
+            "note: bearing tables read outside their speed range: {}\n",
+            resp.clamped_bearings.join(", ")
+        );
+    }
+    Ok(out.trim_end().to_owned())
+}
+
+fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
+    let (model, system) = load(Some(&a.model))?;
+    let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
+    let opts = parse_response_method(&a.method, &a.modes)?;
+    let mut probes = Vec::new();
+    for p in &a.probe {
+        probes.push(parse_probe(&model, "--probe", p)?);
+    }
+    if probes.is_empty() {
+        let mut nodes: Vec<usize> = model.disks.iter().map(|d| d.node).collect();
+        nodes.extend(model.unbalances.iter().map(|u| u.node));
+        nodes.sort_unstable();
+        nodes.dedup();
+        for n in nodes {
+            probes.push(Probe { node: n, dir: 0 });
+            probes.push(Probe { node: n, dir: 1 });
+        }
+    }
+    let operating = match &a.operating {
+        None => None,
+        Some(s) => {
+            let bad = || {
+                user(format!(
+                    "error: --operating '{s}': expected MIN:MAX with a unit, e.g. 3000:3600rpm"
+                ))
+            };
+            let (lo, hi) = s.split_once(':').ok_or_else(bad)?;
+            let hi_v = parse_speed(hi).map_err(|_| bad())?;
+            let unit = hi
+                .trim()
+                .trim_start_matches(|c: char| c.is_ascii_digit() || ".+-eE".contains(c));
+            let lo_v = parse_speed(lo)
+                .or_else(|_| parse_speed(&format!("{}{unit}", lo.trim())))
+                .map_err(|_| bad())?;
+            if !(lo_v > 0.0 && hi_v > lo_v) {
+                return Err(bad());
+            }
+            Some((lo_v, hi_v))
+        }
+    };
+    let resp =
+        response::unbalance_response(&model, &system, &speeds, &opts).map_err(|e| match e {
+            analysis::SolveError::Unsupported(m) => {
+                user(format!("error: {}: {m}", a.model.display()))
+            }
+            e => solver(e),
+        })?;
+    response_output(
+        &model,
+        &resp,
+        &probes,
+        operating,
+        "speeds_rad_s",
+        a.json,
+        a.csv.as_deref(),
+    )
+}
+
+fn frf(a: &FrfArgs) -> Result<String, Failure> {
+    let (model, system) = load(Some(&a.model))?;
+    let speed = parse_speed(&a.speed).map_err(|e| user(format!("error: --speed: {e}")))?;
+    let freqs = parse_speed_range(&a.freqs).map_err(|e| user(format!("error: --freqs: {e}")))?;
+    let opts = parse_response_method(&a.method, &a.modes)?;
+    let input = parse_probe(&model, "--input", &a.input)?;
+    let mut outputs = Vec::new();
+    for p in &a.output {
+        outputs.push(parse_probe(&model, "--output", p)?);
+    }
+    let resp =
+        response::frf(&model, &system, speed, &freqs, input, &opts).map_err(|e| match e {
+            analysis::SolveError::Unsupported(m) => user(format!("error: --input: {m}")),
+            e => solver(e),
+        })?;
+    response_output(
+        &model,
+        &resp,
+        &outputs,
+        None,
+        "freqs_rad_s",
+        a.json,
+        a.csv.as_deref(),
+    )
 }
 
 fn read_doc(path: Option<&Path>) -> Result<Document, Failure> {
@@ -970,6 +1266,20 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         "sparse synchronous (real form), 12 roots".into(),
     ));
     eprintln!("bench: critical_340dof_1x {t:.4} s");
+
+    let speeds = sweep(401, 20000.0);
+    let t = time_median(runs, || {
+        response::unbalance_response(&model, &system, &speeds, &ResponseOptions::default())
+            .map(drop)
+            .map_err(solver)
+    })?;
+    cases.push((
+        "unbalance_340dof_401".into(),
+        t,
+        0.05,
+        "direct sparse solve per speed, 3 unbalances".into(),
+    ));
+    eprintln!("bench: unbalance_340dof_401 {t:.4} s");
 
     let (model, system) = build(&bench::rotor_in_casing(2000))?;
     let opts = analysis::CampbellOptions {

@@ -486,3 +486,145 @@ fn without_a_display_the_default_command_writes_the_default_views() {
         assert_eq!(img.width(), 1280);
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Forced response.
+
+#[test]
+fn unbalance_json_contract() {
+    let v = json(&[
+        "unbalance",
+        "assets/models/friswell_5_9_5_unbalance.toml",
+        "--speeds",
+        "0:3000rpm:301",
+        "--probe",
+        "D1:x",
+        "--probe",
+        "D2:y",
+        "--operating",
+        "2000:2500rpm",
+        "--json",
+    ]);
+    let speeds = v["speeds_rad_s"].as_array().unwrap();
+    assert_eq!(speeds.len(), 301);
+    let probes = v["probes"].as_array().unwrap();
+    assert_eq!(probes.len(), 2);
+    assert_eq!(probes[0]["node"], "D1");
+    assert_eq!(probes[0]["dir"], "x");
+    assert_eq!(probes[1]["dir"], "y");
+    for p in probes {
+        assert_eq!(p["amplitude_m"].as_array().unwrap().len(), 301);
+        assert_eq!(p["phase_rad"].as_array().unwrap().len(), 301);
+    }
+    let peaks = v["peaks"].as_array().unwrap();
+    assert_eq!(peaks.len(), 2, "{peaks:?}");
+    // The first forward critical speed of 5.9.5 (validation table: 88.41 rad/s ω_d at 4000 rpm,
+    // 87.26 at rest) lies between those, and its log dec 0.32–0.34 gives AF = π/δ ≈ 9.3–9.9.
+    for p in peaks {
+        let s = p["speed_rad_s"].as_f64().unwrap();
+        assert!((86.0..90.0).contains(&s), "{p}");
+        let af = p["amplification_factor"].as_f64().unwrap();
+        assert!((8.5..10.5).contains(&af), "{p}");
+        // Below the 2000 rpm operating minimum: SM = (N_min − N_c)/N_min.
+        let sm = p["separation_margin_pct"].as_f64().unwrap();
+        let nmin = 2000.0 * std::f64::consts::PI / 30.0;
+        assert!((sm - 100.0 * (nmin - s) / nmin).abs() < 1e-9, "{p}");
+    }
+}
+
+#[test]
+fn frf_json_contract() {
+    let v = json(&[
+        "frf",
+        "assets/models/jeffcott.toml",
+        "--speed",
+        "1000rpm",
+        "--freqs",
+        "0:30Hz:31",
+        "--input",
+        "disk:x",
+        "--output",
+        "disk:x",
+        "--json",
+    ]);
+    let f = v["freqs_rad_s"].as_array().unwrap();
+    assert_eq!(f.len(), 31);
+    let amp = v["probes"][0]["amplitude_m"].as_array().unwrap();
+    // The static receptance 1/k of the 1 MN/m Jeffcott shaft.
+    assert!((amp[0].as_f64().unwrap() - 1e-6).abs() < 1e-15);
+}
+
+#[test]
+fn forced_response_argument_errors() {
+    for (args, needle) in [
+        (
+            vec!["unbalance", "assets/models/friswell_5_9_5.toml"],
+            "no unbalances",
+        ),
+        (
+            vec![
+                "unbalance",
+                "assets/models/friswell_5_9_5_unbalance.toml",
+                "--probe",
+                "D9:x",
+            ],
+            "--probe 'D9:x'",
+        ),
+        (
+            vec![
+                "unbalance",
+                "assets/models/friswell_5_9_5_unbalance.toml",
+                "--probe",
+                "D1:w",
+            ],
+            "x, y or z",
+        ),
+        (
+            vec![
+                "unbalance",
+                "assets/models/friswell_5_9_5_unbalance.toml",
+                "--method",
+                "fast",
+            ],
+            "--method 'fast'",
+        ),
+        (
+            vec![
+                "unbalance",
+                "assets/models/friswell_5_9_5_unbalance.toml",
+                "--operating",
+                "9:1rpm",
+            ],
+            "--operating",
+        ),
+        (
+            vec![
+                "frf",
+                "assets/models/jeffcott.toml",
+                "--input",
+                "disk:z",
+                "--output",
+                "disk:x",
+            ],
+            "fixed",
+        ),
+        (
+            vec![
+                "frf",
+                "assets/models/jeffcott.toml",
+                "--input",
+                "disk:x",
+                "--output",
+                "disk:x",
+                "--freqs",
+                "0:1Hz:1",
+            ],
+            "--freqs",
+        ),
+    ] {
+        let o = whirl(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+}

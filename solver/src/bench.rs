@@ -94,7 +94,16 @@ pub fn compressor() -> Document {
         )],
         bearings: vec![b1, bearing("non-drive end", "s52", None)],
         stator: Default::default(),
-        unbalances: Vec::new(),
+        // One unbalance per impeller, 120° apart (the forced-response benchmark).
+        unbalances: [("s20", 0.0), ("s28", 120.0), ("s36", 240.0)]
+            .iter()
+            .map(|&(at, phase_deg)| UnbalanceSpec {
+                at: at.into(),
+                mass: 1e-3,
+                radius: 0.15,
+                phase_deg,
+            })
+            .collect(),
     }
 }
 
@@ -145,5 +154,7 @@ pub fn rotor_in_casing(nodes: usize) -> Document {
         first,
         bearing("non-drive end", &format!("s{b2}"), Some(&format!("c{b2}"))),
     ];
+    // The compressor's unbalances sit on its impeller stations, which this rotor renumbers.
+    doc.unbalances.clear();
     doc
 }

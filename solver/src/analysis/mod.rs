@@ -3,6 +3,7 @@
 pub mod campbell;
 pub mod critical;
 pub mod modes;
+pub mod response;
 pub mod statics;
 pub mod summary;
 

@@ -151,7 +151,7 @@ impl ShiftPattern {
     }
 
     /// The LU factors of Σ wᵢ·Aᵢ.
-    fn factor<T>(&self, parts: &[(&Sparse, T)]) -> Result<Lu<usize, T>, EigenError>
+    pub(crate) fn factor<T>(&self, parts: &[(&Sparse, T)]) -> Result<Lu<usize, T>, EigenError>
     where
         T: faer::traits::ComplexField
             + Copy

@@ -1,0 +1,720 @@
+//! Forced response in the frequency domain (SPEC §7): synchronous unbalance response and the
+//! asynchronous FRF, solved directly on the sparse dynamic stiffness or on a reduced (modal)
+//! basis, with the peak report of API 684 (half-power amplification factor, separation margin).
+//!
+//! Time dependence is e^{+iωt}: a displacement amplitude q means q(t) = Re(q·e^{iωt}).
+//! The unbalance m_u at radius r and phase φ on a rotor spinning at Ω_j > 0 about its axis e
+//! with lateral axes (a, b) gives the force amplitude m_u·r·Ω_j²·e^{iφ}·(a − i·b), a force that
+//! turns with the rotor. A rotor spinning the other way (Ω_j < 0) turns its force the other way:
+//! (a + i·b) at frequency |Ω_j|. Rotors at different speeds excite different frequencies; their
+//! responses are solved separately and kept as separate harmonics.
+
+use faer::linalg::solvers::{Solve, SolveCore};
+use faer::{Conj, Mat, c64};
+
+use super::modes::{Method, ModeOptions, SolveError, modes};
+use crate::assembly::{Sparse, System};
+use crate::eigen::EigenError;
+use crate::eigen::ShiftPattern;
+use crate::model::FeModel;
+
+/// A response output: a node and a global direction (0 = x, 1 = y, 2 = z).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Probe {
+    /// Node index.
+    pub node: usize,
+    /// Global direction, 0..3.
+    pub dir: usize,
+}
+
+impl Probe {
+    /// Direction letter.
+    pub fn dir_name(&self) -> &'static str {
+        ["x", "y", "z"][self.dir.min(2)]
+    }
+}
+
+/// How the forced problem is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ResponseMethod {
+    /// The full sparse dynamic stiffness at every frequency (the reference).
+    #[default]
+    Direct,
+    /// A reduced basis: the shapes of the lowest `modes` complex modes at rest (real and
+    /// imaginary parts) and the static deflections under the applied forces, then a dense
+    /// solve of the projected problem at every frequency.
+    Modal {
+        /// Modes in the basis.
+        modes: usize,
+    },
+}
+
+/// One harmonic of a response: the displacement amplitudes at one excitation frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Harmonic {
+    /// Excitation frequency, rad/s (≥ 0).
+    pub omega: f64,
+    /// Complex amplitude of every full DOF (node·6 + ux..rz).
+    pub q: Vec<c64>,
+}
+
+/// A forced response over speeds (unbalance) or frequencies (FRF).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// The swept variable: reference speeds (unbalance) or excitation frequencies (FRF), rad/s.
+    pub axis: Vec<f64>,
+    /// For each entry of `axis`, its harmonics (one per distinct rotor speed for unbalance).
+    pub harmonics: Vec<Vec<Harmonic>>,
+    /// Bearings whose tables were read outside their range somewhere in the sweep.
+    pub clamped_bearings: Vec<String>,
+}
+
+impl Response {
+    /// Amplitude (sum over harmonics: the peak of the multi-frequency motion) and phase (of the
+    /// largest harmonic), rad, of a probe at every entry.
+    pub fn probe(&self, p: Probe) -> (Vec<f64>, Vec<f64>) {
+        let i = p.node * 6 + p.dir;
+        let mut amp = Vec::with_capacity(self.axis.len());
+        let mut phase = Vec::with_capacity(self.axis.len());
+        for hs in &self.harmonics {
+            let mut a = 0.0;
+            let mut best = (0.0, 0.0);
+            for h in hs {
+                let z = h.q.get(i).copied().unwrap_or_default();
+                a += z.norm();
+                if z.norm() >= best.0 {
+                    best = (z.norm(), z.arg());
+                }
+            }
+            amp.push(a);
+            phase.push(best.1);
+        }
+        (amp, phase)
+    }
+}
+
+/// A resonance peak of a probe's amplitude, as API 684 reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Peak {
+    /// Speed (or frequency) of the peak, rad/s (parabolic refinement of the sampled maximum).
+    pub speed: f64,
+    /// Amplitude there.
+    pub amplitude: f64,
+    /// Half-power points N₁ < N_c < N₂ where the amplitude is peak/√2.
+    pub half_power: (f64, f64),
+    /// Amplification factor N_c / (N₂ − N₁).
+    pub amplification_factor: f64,
+    /// Separation margin from the operating range, % (0 inside it), when one is given.
+    pub separation_margin: Option<f64>,
+}
+
+/// Options of [`unbalance_response`] and [`frf`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ResponseOptions {
+    /// Direct or modal.
+    pub method: ResponseMethod,
+}
+
+/// Force amplitudes of the model's unbalances, grouped by rotor: (rotor speed Ω_j, force on
+/// every full DOF).
+fn unbalance_forces(model: &FeModel, system: &System, omega_ref: f64) -> Vec<(f64, Vec<c64>)> {
+    let mut out: Vec<(f64, Vec<c64>)> = Vec::new();
+    for (j, rotor) in model.rotors.iter().enumerate() {
+        let w = system.rotor_speed(j, omega_ref);
+        let mut f = vec![c64::new(0.0, 0.0); system.dofs.n_full];
+        let mut any = false;
+        for u in model.unbalances.iter().filter(|u| u.rotor == j) {
+            any = true;
+            let mag = u.mass * u.radius * w * w;
+            let e = c64::from_polar(mag, u.phase);
+            // Turning with the rotor: a − i·b for positive spin, a + i·b for negative.
+            let s = if w < 0.0 { 1.0 } else { -1.0 };
+            let (a, b) = (rotor.frame.a, rotor.frame.b);
+            for d in 0..3 {
+                f[u.node * 6 + d] += e * c64::new(a[d], s * b[d]);
+            }
+        }
+        if any {
+            out.push((w, f));
+        }
+    }
+    out
+}
+
+/// Restricts a full-DOF load to the free DOFs (the transpose of the DOF expansion).
+fn restrict_load(system: &System, f: &[c64]) -> Vec<c64> {
+    let mut out = vec![c64::new(0.0, 0.0); system.dofs.n()];
+    for (i, combo) in system.dofs.combos.iter().enumerate() {
+        if f[i] == c64::new(0.0, 0.0) {
+            continue;
+        }
+        for &(r, w) in combo {
+            out[r] += f[i] * w;
+        }
+    }
+    out
+}
+
+/// The solver of Z(ω) q = f with Z = K̃ − ω²M + iωC̃ on the free DOFs.
+#[derive(Clone)]
+enum Solver {
+    Direct(Box<Terms>),
+    Modal {
+        /// Orthonormal basis, n × r.
+        v: Mat<f64>,
+    },
+}
+
+fn singular(e: EigenError) -> SolveError {
+    SolveError::Eigen(e)
+}
+
+impl Solver {
+    fn new(
+        model: &FeModel,
+        system: &System,
+        method: ResponseMethod,
+        loads: &[Vec<c64>],
+    ) -> Result<Self, SolveError> {
+        match method {
+            ResponseMethod::Direct => Ok(Solver::Direct(Box::new(Terms::new(system)?))),
+            ResponseMethod::Modal { modes: count } => {
+                let n = system.dofs.n();
+                let mut cols: Vec<Vec<f64>> = Vec::new();
+                let opts = ModeOptions {
+                    count: Some(count.max(1)),
+                    method: if n > 1500 {
+                        Method::Sparse
+                    } else {
+                        Method::Dense
+                    },
+                    ..ModeOptions::default()
+                };
+                let ms = modes(model, system, 0.0, &opts)?;
+                for m in ms.modes.iter().filter(|m| !m.rigid_body).take(count) {
+                    let full: Vec<c64> = m.shape.iter().flat_map(|s| s.iter().copied()).collect();
+                    let free: Vec<c64> =
+                        system.dofs.free_to_full.iter().map(|&i| full[i]).collect();
+                    cols.push(free.iter().map(|z| z.re).collect());
+                    cols.push(free.iter().map(|z| z.im).collect());
+                }
+                // Static correction: the deflection under each load at rest.
+                let sm = system.at_speed(0.0);
+                let pattern = ShiftPattern::new(&sm.m, &sm.c, &sm.k).map_err(singular)?;
+                if let Ok(lu) = pattern.factor(&[(&sm.k, c64::new(1.0, 0.0))]) {
+                    for f in loads {
+                        let mut x = Mat::<c64>::zeros(n, 1);
+                        for (i, z) in f.iter().enumerate() {
+                            x[(i, 0)] = *z;
+                        }
+                        lu.solve_in_place_with_conj(Conj::No, x.as_mut());
+                        cols.push((0..n).map(|i| x[(i, 0)].re).collect());
+                        cols.push((0..n).map(|i| x[(i, 0)].im).collect());
+                    }
+                }
+                Ok(Solver::Modal {
+                    v: orthonormal_basis(n, &cols),
+                })
+            }
+        }
+    }
+
+    /// Solves Z(ω) x = f at reference speed `omega_ref` for several right-hand sides; also
+    /// returns the bearings read outside their tables.
+    fn solve(
+        &mut self,
+        system: &System,
+        omega_ref: f64,
+        omega: f64,
+        rhs: &[Vec<c64>],
+    ) -> Result<(Vec<Vec<c64>>, Vec<String>), SolveError> {
+        match self {
+            Solver::Direct(terms) => {
+                let n = system.dofs.n();
+                let (parts, clamped) = terms.weights(system, omega_ref, omega);
+                let refs: Vec<(&Sparse, c64)> =
+                    parts.iter().map(|&(i, w)| (&terms.pieces[i], w)).collect();
+                let lu = terms.pattern.factor(&refs).map_err(singular)?;
+                let mut x = Mat::<c64>::zeros(n, rhs.len());
+                for (j, f) in rhs.iter().enumerate() {
+                    for (i, z) in f.iter().enumerate() {
+                        x[(i, j)] = *z;
+                    }
+                }
+                lu.solve_in_place_with_conj(Conj::No, x.as_mut());
+                let out = (0..rhs.len())
+                    .map(|j| (0..n).map(|i| x[(i, j)]).collect())
+                    .collect();
+                Ok((out, clamped))
+            }
+            Solver::Modal { v } => {
+                let sm = system.at_speed(omega_ref);
+                let n = sm.m.nrows();
+                let one = c64::new(1.0, 0.0);
+                let parts = [
+                    (&sm.k, one),
+                    (&sm.c, c64::new(0.0, omega)),
+                    (&sm.m, c64::new(-omega * omega, 0.0)),
+                ];
+                let r = v.ncols();
+                // Projected Z = Vᵀ Z V, dense r × r.
+                let mut z = Mat::<c64>::zeros(r, r);
+                for (a, w) in parts {
+                    let av = sparse_times(a, v);
+                    for i in 0..r {
+                        for j in 0..r {
+                            let mut s = 0.0;
+                            for k in 0..n {
+                                s += v[(k, i)] * av[(k, j)];
+                            }
+                            z[(i, j)] += w * s;
+                        }
+                    }
+                }
+                let mut b = Mat::<c64>::zeros(r, rhs.len());
+                for (j, f) in rhs.iter().enumerate() {
+                    for i in 0..r {
+                        let mut s = c64::new(0.0, 0.0);
+                        for k in 0..n {
+                            s += f[k] * v[(k, i)];
+                        }
+                        b[(i, j)] = s;
+                    }
+                }
+                let lu = z.partial_piv_lu();
+                let y = lu.solve(&b);
+                let out = (0..rhs.len())
+                    .map(|j| {
+                        (0..n)
+                            .map(|k| {
+                                let mut s = c64::new(0.0, 0.0);
+                                for i in 0..r {
+                                    s += y[(i, j)] * v[(k, i)];
+                                }
+                                s
+                            })
+                            .collect()
+                    })
+                    .collect();
+                Ok((out, sm.clamped_bearings))
+            }
+        }
+    }
+}
+
+/// The pieces the dynamic stiffness Z(Ω, ω) = K̃ + iωC̃ − ω²M is made of, each a fixed sparse
+/// matrix with a weight that depends on the speed: the speed-independent K, C, M, each rotor's
+/// G and Kc, and every bearing coefficient's unit stamp. A sweep then combines them straight
+/// into the factorisation's pattern, with no assembly per speed.
+#[derive(Clone)]
+struct Terms {
+    pieces: Vec<Sparse>,
+    kinds: Vec<Piece>,
+    pattern: ShiftPattern,
+}
+
+#[derive(Clone, Copy)]
+enum Piece {
+    K,
+    C,
+    M,
+    Gyro(usize),
+    Circ(usize),
+    Bearing {
+        stamp: usize,
+        coef: usize,
+        target: crate::assembly::Target,
+    },
+}
+
+impl Terms {
+    fn new(system: &System) -> Result<Self, SolveError> {
+        let n = system.dofs.n();
+        let mut pieces = vec![system.k.clone(), system.c.clone(), system.m.clone()];
+        let mut kinds = vec![Piece::K, Piece::C, Piece::M];
+        for (j, r) in system.rotors.iter().enumerate() {
+            pieces.push(r.g.clone());
+            kinds.push(Piece::Gyro(j));
+            pieces.push(r.kc.clone());
+            kinds.push(Piece::Circ(j));
+        }
+        for (si, st) in system.bearings.iter().enumerate() {
+            for (ci, target, trips) in &st.parts {
+                let t: Vec<faer::sparse::Triplet<usize, usize, f64>> = trips
+                    .iter()
+                    .map(|&(i, j, w)| faer::sparse::Triplet::new(i, j, w))
+                    .collect();
+                let a = Sparse::try_new_from_triplets(n, n, &t)
+                    .map_err(|_| SolveError::Unsupported("bad bearing stamp".into()))?;
+                pieces.push(a);
+                kinds.push(Piece::Bearing {
+                    stamp: si,
+                    coef: *ci,
+                    target: *target,
+                });
+            }
+        }
+        // The union pattern: every piece's entries, counted once with weight 1 so that nothing
+        // cancels.
+        let mut ones = Vec::new();
+        for a in &pieces {
+            let (cp, ri) = (a.col_ptr(), a.row_idx());
+            for j in 0..n {
+                for &i in &ri[cp[j]..cp[j + 1]] {
+                    ones.push(faer::sparse::Triplet::new(i, j, 1.0));
+                }
+            }
+        }
+        let union = Sparse::try_new_from_triplets(n, n, &ones)
+            .map_err(|_| SolveError::Unsupported("bad pattern".into()))?;
+        let empty = Sparse::try_new_from_triplets(n, n, &[])
+            .map_err(|_| SolveError::Unsupported("bad pattern".into()))?;
+        let pattern = ShiftPattern::new(&empty, &empty, &union).map_err(singular)?;
+        Ok(Self {
+            pieces,
+            kinds,
+            pattern,
+        })
+    }
+
+    /// The weight of every piece at (Ω_ref, ω), and the bearings read outside their tables.
+    fn weights(
+        &self,
+        system: &System,
+        omega_ref: f64,
+        omega: f64,
+    ) -> (Vec<(usize, c64)>, Vec<String>) {
+        use crate::assembly::Target;
+        let iw = c64::new(0.0, omega);
+        let mw2 = c64::new(-omega * omega, 0.0);
+        let one = c64::new(1.0, 0.0);
+        let mut coefs: Vec<Option<crate::model::BearingCoefs>> = vec![None; system.bearings.len()];
+        let mut clamped = Vec::new();
+        for (si, st) in system.bearings.iter().enumerate() {
+            let b = &system.bearing_tables[st.bearing];
+            let (c, outside) = b.coefs_at(system.rotor_speed(b.rotor, omega_ref).abs());
+            if outside && !clamped.contains(&b.name) {
+                clamped.push(b.name.clone());
+            }
+            coefs[si] = Some(c);
+        }
+        let mut out = Vec::with_capacity(self.kinds.len());
+        for (i, kind) in self.kinds.iter().enumerate() {
+            let w = match *kind {
+                Piece::K => one,
+                Piece::C => iw,
+                Piece::M => mw2,
+                Piece::Gyro(j) => iw * system.rotor_speed(j, omega_ref),
+                Piece::Circ(j) => one * system.rotor_speed(j, omega_ref),
+                Piece::Bearing {
+                    stamp,
+                    coef,
+                    target,
+                } => {
+                    let v = coefs[stamp].map_or(0.0, |c| c.0[coef]);
+                    if v == 0.0 {
+                        continue;
+                    }
+                    match target {
+                        Target::K => one * v,
+                        Target::C => iw * v,
+                        Target::M => mw2 * v,
+                    }
+                }
+            };
+            out.push((i, w));
+        }
+        (out, clamped)
+    }
+}
+
+fn sparse_times(a: &Sparse, v: &Mat<f64>) -> Mat<f64> {
+    let (n, r) = (a.nrows(), v.ncols());
+    let mut out = Mat::<f64>::zeros(n, r);
+    let (cp, ri, val) = (a.col_ptr(), a.row_idx(), a.val());
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            for c in 0..r {
+                out[(ri[p], c)] += val[p] * v[(j, c)];
+            }
+        }
+    }
+    out
+}
+
+/// Modified Gram–Schmidt (twice) on the columns, dropping those that add nothing.
+fn orthonormal_basis(n: usize, cols: &[Vec<f64>]) -> Mat<f64> {
+    let mut kept: Vec<Vec<f64>> = Vec::new();
+    for c in cols {
+        let norm0 = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm0 == 0.0 {
+            continue;
+        }
+        let mut x = c.clone();
+        for _ in 0..2 {
+            for q in &kept {
+                let d: f64 = x.iter().zip(q).map(|(a, b)| a * b).sum();
+                for (xi, qi) in x.iter_mut().zip(q) {
+                    *xi -= d * qi;
+                }
+            }
+        }
+        let norm = x.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm > 1e-10 * norm0 {
+            x.iter_mut().for_each(|v| *v /= norm);
+            kept.push(x);
+        }
+    }
+    let mut v = Mat::<f64>::zeros(n, kept.len());
+    for (j, q) in kept.iter().enumerate() {
+        for i in 0..n {
+            v[(i, j)] = q[i];
+        }
+    }
+    v
+}
+
+/// The harmonics of a run of speeds and the bearings read outside their tables there.
+type Chunk = (Vec<Vec<Harmonic>>, Vec<String>);
+
+/// Synchronous unbalance response at every reference speed of `speeds` (rad/s).
+pub fn unbalance_response(
+    model: &FeModel,
+    system: &System,
+    speeds: &[f64],
+    opts: &ResponseOptions,
+) -> Result<Response, SolveError> {
+    if model.unbalances.is_empty() {
+        return Err(SolveError::Unsupported(
+            "the model has no unbalances ([[unbalances]] in the file)".into(),
+        ));
+    }
+    // Unit-speed load shapes for the static correction of the modal basis.
+    let unit: Vec<Vec<c64>> = unbalance_forces(model, system, 1.0)
+        .iter()
+        .map(|(_, f)| restrict_load(system, f))
+        .collect();
+    let solver = Solver::new(model, system, opts.method, &unit)?;
+    // Speeds are independent: contiguous chunks on every core, each with its own factorisation
+    // state (the symbolic analysis is shared by cloning).
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, speeds.len().max(1));
+    let chunk = speeds.len().div_ceil(threads).max(1);
+    let parts: Vec<Result<Chunk, SolveError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = speeds
+            .chunks(chunk)
+            .map(|part| {
+                let mut solver = solver.clone();
+                scope.spawn(move || {
+                    let mut harmonics = Vec::with_capacity(part.len());
+                    let mut clamped: Vec<String> = Vec::new();
+                    for &s in part {
+                        let mut hs: Vec<Harmonic> = Vec::new();
+                        for (w, f) in unbalance_forces(model, system, s) {
+                            let omega = w.abs();
+                            let (x, cl) =
+                                solver.solve(system, s, omega, &[restrict_load(system, &f)])?;
+                            for c in cl {
+                                if !clamped.contains(&c) {
+                                    clamped.push(c);
+                                }
+                            }
+                            let q = system.dofs.expand(&x[0]);
+                            // Rotors at the same speed add up into one harmonic.
+                            match hs.iter_mut().find(|h| h.omega == omega) {
+                                Some(h) => h.q.iter_mut().zip(&q).for_each(|(a, b)| *a += *b),
+                                None => hs.push(Harmonic { omega, q }),
+                            }
+                        }
+                        harmonics.push(hs);
+                    }
+                    Ok((harmonics, clamped))
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SolveError::Unsupported("a solver thread stopped".into()))
+                })
+            })
+            .collect()
+    });
+    let mut harmonics = Vec::with_capacity(speeds.len());
+    let mut clamped: Vec<String> = Vec::new();
+    for p in parts {
+        let (h, c) = p?;
+        harmonics.extend(h);
+        for name in c {
+            if !clamped.contains(&name) {
+                clamped.push(name);
+            }
+        }
+    }
+    Ok(Response {
+        axis: speeds.to_vec(),
+        harmonics,
+        clamped_bearings: clamped,
+    })
+}
+
+/// Frequency response to a unit harmonic force at `input`, rotor speed fixed at `speed`
+/// (rad/s), excitation frequencies `freqs` (rad/s).
+pub fn frf(
+    model: &FeModel,
+    system: &System,
+    speed: f64,
+    freqs: &[f64],
+    input: Probe,
+    opts: &ResponseOptions,
+) -> Result<Response, SolveError> {
+    let mut f = vec![c64::new(0.0, 0.0); system.dofs.n_full];
+    f[input.node * 6 + input.dir] = c64::new(1.0, 0.0);
+    let load = restrict_load(system, &f);
+    if load.iter().all(|z| z.norm() == 0.0) {
+        return Err(SolveError::Unsupported(format!(
+            "the input DOF {}:{} is fixed",
+            model.nodes[input.node].name,
+            input.dir_name()
+        )));
+    }
+    let mut solver = Solver::new(model, system, opts.method, std::slice::from_ref(&load))?;
+    let mut harmonics = Vec::with_capacity(freqs.len());
+    let mut clamped = Vec::new();
+    for &w in freqs {
+        let (x, c) = solver.solve(system, speed, w, std::slice::from_ref(&load))?;
+        clamped = c;
+        harmonics.push(vec![Harmonic {
+            omega: w,
+            q: system.dofs.expand(&x[0]),
+        }]);
+    }
+    Ok(Response {
+        axis: freqs.to_vec(),
+        harmonics,
+        clamped_bearings: clamped,
+    })
+}
+
+/// Resonance peaks of `amp` sampled at `x`: interior maxima with both half-power points inside
+/// the range. A maximum whose amplitude never falls to 1/√2 of it on both sides (a heavily
+/// damped mode, or a maximum at the edge of the range) is not a peak and is not reported.
+pub fn peaks(x: &[f64], amp: &[f64], operating: Option<(f64, f64)>) -> Vec<Peak> {
+    let n = x.len().min(amp.len());
+    let mut out = Vec::new();
+    for i in 1..n.saturating_sub(1) {
+        if !(amp[i] >= amp[i - 1] && amp[i] > amp[i + 1]) {
+            continue;
+        }
+        // Parabola through the three samples.
+        let (x0, x1, x2) = (x[i - 1], x[i], x[i + 1]);
+        let (y0, y1, y2) = (amp[i - 1], amp[i], amp[i + 1]);
+        let denom = (x0 - x1) * (x0 - x2) * (x1 - x2);
+        let (mut xc, mut yc) = (x1, y1);
+        if denom != 0.0 {
+            let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom;
+            let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denom;
+            let c =
+                (x1 * x2 * (x1 - x2) * y0 + x2 * x0 * (x2 - x0) * y1 + x0 * x1 * (x0 - x1) * y2)
+                    / denom;
+            if a < 0.0 {
+                let v = -b / (2.0 * a);
+                if v > x0 && v < x2 {
+                    xc = v;
+                    yc = a * v * v + b * v + c;
+                }
+            }
+        }
+        let level = yc / std::f64::consts::SQRT_2;
+        let cross = |j: usize, k: usize| {
+            // Between samples j and k, where amp passes `level`.
+            let t = (level - amp[j]) / (amp[k] - amp[j]);
+            x[j] + t * (x[k] - x[j])
+        };
+        let mut left = None;
+        let mut j = i;
+        while j > 0 {
+            if amp[j - 1] > amp[j] {
+                break; // another peak before the half-power point
+            }
+            if amp[j - 1] <= level {
+                left = Some(cross(j - 1, j));
+                break;
+            }
+            j -= 1;
+        }
+        let mut right = None;
+        let mut k = i;
+        while k + 1 < n {
+            if amp[k + 1] > amp[k] {
+                break;
+            }
+            if amp[k + 1] <= level {
+                right = Some(cross(k, k + 1));
+                break;
+            }
+            k += 1;
+        }
+        let (Some(n1), Some(n2)) = (left, right) else {
+            continue;
+        };
+        let sm = operating.map(|(lo, hi)| {
+            if xc < lo {
+                100.0 * (lo - xc) / lo
+            } else if xc > hi {
+                100.0 * (xc - hi) / hi
+            } else {
+                0.0
+            }
+        });
+        out.push(Peak {
+            speed: xc,
+            amplitude: yc,
+            half_power: (n1, n2),
+            amplification_factor: xc / (n2 - n1),
+            separation_margin: sm,
+        });
+    }
+    out
+}
+
+/// The orbit of a node in a harmonic: semi-major and semi-minor axes of the ellipse traced by
+/// its lateral motion in the rotor's (a, b) plane, and whether it turns forward (with a
+/// positive spin about e).
+pub fn orbit(q: &[c64], node: usize, frame: &crate::model::RotorFrame) -> (f64, f64, bool) {
+    let at = |v: [f64; 3]| (0..3).fold(c64::new(0.0, 0.0), |s, d| s + q[node * 6 + d] * v[d]);
+    let (za, zb) = (at(frame.a), at(frame.b));
+    let i = c64::new(0.0, 1.0);
+    let rf = 0.5 * (za + i * zb).norm();
+    let rb = 0.5 * (za - i * zb).norm();
+    (rf + rb, (rf - rb).abs(), rf >= rb)
+}
+
+/// Force amplitudes |F_a|, |F_b| (N) that each bearing transmits in a harmonic at reference
+/// speed `omega_ref`: F = (K + iωC)·d with d the rotor node's motion relative to the other end,
+/// in the rotor's lateral axes.
+pub fn bearing_forces(model: &FeModel, h: &Harmonic, omega_ref: f64) -> Vec<(String, [f64; 2])> {
+    model
+        .bearings
+        .iter()
+        .map(|b| {
+            let frame = &model.rotors[b.rotor].frame;
+            let speed = model.rotors[b.rotor].speed(omega_ref).abs();
+            let (k, _) = b.coefs_at(speed);
+            let rel = |v: [f64; 3]| {
+                (0..3).fold(c64::new(0.0, 0.0), |s, d| {
+                    let other = b.to.map_or(c64::new(0.0, 0.0), |t| h.q[t * 6 + d]);
+                    s + (h.q[b.node * 6 + d] - other) * v[d]
+                })
+            };
+            let (da, db) = (rel(frame.a), rel(frame.b));
+            let iw = c64::new(0.0, h.omega);
+            let c = &k.0;
+            let fa = (c[0] + iw * c[4]) * da + (c[1] + iw * c[5]) * db;
+            let fb = (c[2] + iw * c[6]) * da + (c[3] + iw * c[7]) * db;
+            (b.name.clone(), [fa.norm(), fb.norm()])
+        })
+        .collect()
+}

@@ -1,0 +1,234 @@
+//! Forced response (SPEC §7) against closed forms and against the modal properties it must agree
+//! with.
+
+use whirl_solver::analysis::response::{
+    Probe, ResponseMethod, ResponseOptions, frf, orbit, peaks, unbalance_response,
+};
+use whirl_solver::analysis::{CriticalOptions, Whirl, critical_speeds_with};
+use whirl_solver::c64;
+use whirl_solver::model::document::Coef;
+use whirl_validation::{from_doc, load, rel};
+
+/// The Jeffcott rotor of the validation set (k = 1 MN/m, m = 10 kg) with bearing damping
+/// c = 2ζ√(km).
+fn jeffcott(zeta: f64) -> (whirl_solver::model::FeModel, whirl_solver::assembly::System) {
+    let (mut doc, model, _) = load("jeffcott");
+    let (k, m) = (1e6, 10.0);
+    assert_eq!(model.disks[0].m, m);
+    let c = 2.0 * zeta * (k * m).sqrt();
+    doc.bearings[0].cxx = Coef::Constant(c);
+    doc.bearings[0].cyy = Coef::Constant(c);
+    from_doc(&doc)
+}
+
+#[test]
+fn jeffcott_unbalance_amplitude_and_phase_are_the_closed_form() {
+    let zeta = 0.05;
+    let (model, system) = jeffcott(zeta);
+    let (k, m, mu, r) = (1e6f64, 10.0, 0.001, 0.1);
+    let wn = (k / m).sqrt();
+    let speeds: Vec<f64> = (1..=300).map(|i| 3.0 * wn * i as f64 / 300.0).collect();
+    let resp =
+        unbalance_response(&model, &system, &speeds, &ResponseOptions::default()).expect("solves");
+    let x = Probe { node: 0, dir: 0 };
+    let y = Probe { node: 0, dir: 1 };
+    let (ax, px) = resp.probe(x);
+    let (ay, py) = resp.probe(y);
+    for (i, &s) in speeds.iter().enumerate() {
+        let ratio = s / wn;
+        // SPEC §8: (m_u r / m)·r²/√((1−r²)² + (2ζr)²).
+        let want = (mu * r / m) * ratio * ratio
+            / ((1.0 - ratio * ratio).powi(2) + (2.0 * zeta * ratio).powi(2)).sqrt();
+        assert!(
+            rel(ax[i], want) < 1e-3,
+            "x at r = {ratio}: {} vs {want}",
+            ax[i]
+        );
+        assert!(
+            rel(ay[i], want) < 1e-3,
+            "y at r = {ratio}: {} vs {want}",
+            ay[i]
+        );
+        // Phase lag behind the force: atan2(2ζr, 1 − r²); y lags x by 90° (forward circle).
+        let lag = (2.0 * zeta * ratio).atan2(1.0 - ratio * ratio);
+        let dphi = |a: f64, b: f64| {
+            (a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        };
+        assert!(
+            dphi(px[i], -lag).abs() < 1e-3,
+            "phase at r = {ratio}: {} vs {}",
+            px[i],
+            -lag
+        );
+        assert!(dphi(py[i], -lag - std::f64::consts::FRAC_PI_2).abs() < 1e-3);
+        let (major, minor, forward) = orbit(&resp.harmonics[i][0].q, 0, &model.rotors[0].frame);
+        assert!(forward && rel(major, want) < 1e-3 && rel(minor, want) < 1e-3);
+    }
+    // The peak: at ω_n/√(1 − 2ζ²) for this (m_u r Ω²) forcing, AF ≈ 1/(2ζ).
+    let p = peaks(&speeds, &ax, None);
+    assert_eq!(p.len(), 1, "{p:?}");
+    let want_peak = wn / (1.0 - 2.0 * zeta * zeta).sqrt();
+    assert!(
+        rel(p[0].speed, want_peak) < 2e-3,
+        "{} vs {want_peak}",
+        p[0].speed
+    );
+    assert!(
+        rel(p[0].amplification_factor, 1.0 / (2.0 * zeta)) < 0.05,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn jeffcott_frf_is_the_receptance() {
+    let zeta = 0.02;
+    let (model, system) = jeffcott(zeta);
+    let (k, m) = (1e6f64, 10.0);
+    let c = 2.0 * zeta * (k * m).sqrt();
+    let freqs: Vec<f64> = (0..=200).map(|i| 3.0 * i as f64).collect();
+    let input = Probe { node: 0, dir: 0 };
+    for speed in [0.0, 500.0] {
+        let resp = frf(
+            &model,
+            &system,
+            speed,
+            &freqs,
+            input,
+            &ResponseOptions::default(),
+        )
+        .expect("solves");
+        for (i, &w) in freqs.iter().enumerate() {
+            let h = resp.harmonics[i][0].q[0];
+            let want = c64::new(1.0, 0.0) / c64::new(k - m * w * w, c * w);
+            assert!(
+                (h - want).norm() <= 1e-9 * want.norm(),
+                "ω = {w}: {h} vs {want}"
+            );
+            // No coupling into y: the shaft has no gyroscopic or cross-coupled terms.
+            assert!(resp.harmonics[i][0].q[1].norm() <= 1e-12 * want.norm());
+        }
+    }
+}
+
+#[test]
+fn friswell_5_9_5_first_peak_is_the_first_forward_critical_speed() {
+    let (_, model, system) = load("friswell_5_9_5_unbalance");
+    let rpm = std::f64::consts::PI / 30.0;
+    let speeds: Vec<f64> = (1..=800).map(|i| 8000.0 * rpm * i as f64 / 800.0).collect();
+    let resp =
+        unbalance_response(&model, &system, &speeds, &ResponseOptions::default()).expect("solves");
+    let d1 = model.node_index("D1").expect("D1");
+    let (amp, _) = resp.probe(Probe { node: d1, dir: 0 });
+    let found = peaks(&speeds, &amp, None);
+    assert!(!found.is_empty(), "no peak");
+    let crit = critical_speeds_with(
+        &model,
+        &system,
+        &[1.0],
+        &CriticalOptions {
+            max_speed: 8000.0 * rpm,
+            ..CriticalOptions::default()
+        },
+    )
+    .expect("critical speeds");
+    let first_fw = crit
+        .iter()
+        .find(|c| c.whirl == Whirl::Fw)
+        .expect("a forward critical speed");
+    let p = found[0];
+    assert!(
+        rel(p.speed, first_fw.speed) < 0.01,
+        "peak {} vs critical {} rad/s",
+        p.speed,
+        first_fw.speed
+    );
+    let af = 1.0 / (2.0 * first_fw.zeta);
+    assert!(
+        rel(p.amplification_factor, af) < 0.10,
+        "AF {} vs 1/(2ζ) = {af} (ζ = {})",
+        p.amplification_factor,
+        first_fw.zeta
+    );
+    // Every reported peak is a real maximum with both half-power points, and none is claimed
+    // where the response has no maximum: between two reported peaks the amplitude dips below
+    // the lower one's half-power level.
+    for w in found.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let dip = speeds
+            .iter()
+            .zip(&amp)
+            .filter(|(s, _)| **s > a.speed && **s < b.speed)
+            .map(|(_, v)| *v)
+            .fold(f64::INFINITY, f64::min);
+        assert!(dip < a.amplitude.min(b.amplitude) / std::f64::consts::SQRT_2);
+    }
+    // The conical forward critical speed is heavily damped: the response has no maximum there,
+    // and none may be reported.
+    let damped: Vec<_> = crit
+        .iter()
+        .filter(|c| c.whirl == Whirl::Fw && c.zeta > 0.2 && c.speed < 8000.0 * rpm)
+        .collect();
+    assert!(!damped.is_empty(), "{crit:?}");
+    for c in damped {
+        assert!(
+            found.iter().all(|q| rel(q.speed, c.speed) > 0.05),
+            "a peak claimed at the heavily damped critical speed {} rad/s (ζ = {}): {found:?}",
+            c.speed,
+            c.zeta
+        );
+    }
+}
+
+#[test]
+fn modal_response_matches_the_direct_one() {
+    let (_, model, system) = load("friswell_5_9_5_unbalance");
+    let rpm = std::f64::consts::PI / 30.0;
+    let speeds: Vec<f64> = (1..=200)
+        .map(|i| 10000.0 * rpm * i as f64 / 200.0)
+        .collect();
+    let direct =
+        unbalance_response(&model, &system, &speeds, &ResponseOptions::default()).expect("direct");
+    let node = model.node_index("D2").expect("D2");
+    let (a_direct, _) = direct.probe(Probe { node, dir: 1 });
+    let scale = a_direct.iter().copied().fold(0.0, f64::max);
+    // A truncated basis (12 modes and the static deflection): within 1 % of the peak everywhere.
+    let modal = unbalance_response(
+        &model,
+        &system,
+        &speeds,
+        &ResponseOptions {
+            method: ResponseMethod::Modal { modes: 12 },
+        },
+    )
+    .expect("modal");
+    let (a_modal, _) = modal.probe(Probe { node, dir: 1 });
+    for (i, (a, b)) in a_direct.iter().zip(&a_modal).enumerate() {
+        assert!(
+            (a - b).abs() < 0.01 * scale,
+            "speed {}: {a} vs {b}",
+            speeds[i]
+        );
+    }
+    // Every mode: the basis spans the whole space and the answer is the direct one.
+    let all = unbalance_response(
+        &model,
+        &system,
+        &speeds,
+        &ResponseOptions {
+            method: ResponseMethod::Modal { modes: 1000 },
+        },
+    )
+    .expect("modal, every mode");
+    let (a_all, _) = all.probe(Probe { node, dir: 1 });
+    for (a, b) in a_direct.iter().zip(&a_all) {
+        assert!((a - b).abs() < 1e-8 * scale, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn a_model_without_unbalance_is_told_so() {
+    let (_, model, system) = load("friswell_5_9_5");
+    let e = unbalance_response(&model, &system, &[100.0], &ResponseOptions::default())
+        .expect_err("no unbalance");
+    assert!(e.to_string().contains("no unbalances"), "{e}");
+}
