@@ -40,6 +40,12 @@ pub enum View {
     Stability,
     /// The mode table.
     Table,
+    /// Unbalance response, amplitude and phase against speed.
+    Bode,
+    /// Unbalance response, polar plot.
+    Polar,
+    /// Unbalance orbits of every rotor node at the selected speed.
+    Orbit,
     /// The whole window.
     App,
 }
@@ -53,6 +59,9 @@ impl View {
             "nc2o" => View::Nc2o,
             "stability" => View::Stability,
             "table" => View::Table,
+            "bode" => View::Bode,
+            "polar" => View::Polar,
+            "orbit" => View::Orbit,
             "app" => View::App,
             _ => return None,
         })
@@ -174,6 +183,8 @@ pub struct WhirlApp {
     pub scene_rect: Option<egui::Rect>,
     /// Where the Campbell diagram was last drawn.
     pub campbell_rect: Option<egui::Rect>,
+    /// Where the Bode plot was last drawn.
+    pub response_rect: Option<egui::Rect>,
     confirm_discard: Option<PathBuf>,
     /// A window close waits on the unsaved-changes prompt.
     pub confirm_close: bool,
@@ -236,6 +247,7 @@ impl WhirlApp {
             status: String::new(),
             scene_rect: None,
             campbell_rect: None,
+            response_rect: None,
             confirm_discard: None,
             confirm_close: false,
             allow_close: false,
@@ -1457,6 +1469,19 @@ impl WhirlApp {
         }
     }
 
+    /// The unbalance response views (Bode, polar, orbits at the selected speed).
+    pub fn view_response(&mut self, ui: &mut Ui, view: View) {
+        let Some(s) = self.sweep.clone() else {
+            ui.label("Solving…");
+            return;
+        };
+        match view {
+            View::Bode => self.response_rect = Some(plots::bode(ui, &s, self.unit)),
+            View::Polar => plots::polar(ui, &s, self.unit),
+            _ => plots::orbits(ui, &s, self.mode_speed, self.unit),
+        }
+    }
+
     /// The NC2O matrix of the selected step, with a step slider.
     pub fn view_nc2o(&mut self, ui: &mut Ui) {
         let Some(s) = self.sweep.clone() else {
@@ -1541,6 +1566,7 @@ impl WhirlApp {
                     View::Nc2o => self.view_nc2o(ui),
                     View::Stability => self.view_stability(ui),
                     View::Table => self.view_table(ui),
+                    View::Bode | View::Polar | View::Orbit => self.view_response(ui, view),
                     View::App => {}
                 });
             }

@@ -628,3 +628,299 @@ pub fn nc2o(ui: &mut Ui, sweep: &Sweep, k: usize, unit: SpeedUnit) {
         }
     }
 }
+
+/// Bode plot of the unbalance response at the sweep's probe: amplitude (top half of the rect
+/// it returns) and phase (bottom half) against speed, with the API 684 peaks marked by their
+/// amplification factor.
+pub fn bode(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) -> Rect {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let (Some(resp), Some(probe)) = (&sweep.response, sweep.probe) else {
+        no_unbalance(ui, rect);
+        return rect;
+    };
+    let (amp, phase) = resp.probe(probe);
+    let name = format!(
+        "{}:{}",
+        sweep.model.nodes[probe.node].name,
+        probe.dir_name()
+    );
+    let x0 = unit.from_rad_s(resp.axis.first().copied().unwrap_or(0.0));
+    let x1 = unit
+        .from_rad_s(resp.axis.last().copied().unwrap_or(1.0))
+        .max(x0 + 1e-9);
+    let top = Rect::from_min_max(rect.min, pos2(rect.right(), rect.center().y));
+    let bottom = Rect::from_min_max(pos2(rect.left(), rect.center().y), rect.max);
+    let amax = amp.iter().copied().fold(0.0, f64::max).max(1e-30);
+    // Micrometres read better than metres.
+    let ax = Axes {
+        rect: plot_area(top),
+        x: (x0, x1),
+        y: (0.0, 1.1 * amax * 1e6),
+    };
+    ax.frame(
+        ui,
+        &format!("Unbalance response at {name}"),
+        "",
+        "amplitude (µm)",
+    );
+    let px = Axes {
+        rect: plot_area(bottom),
+        x: (x0, x1),
+        y: (-180.0, 180.0),
+    };
+    px.frame(
+        ui,
+        "",
+        &format!("Speed ({})", unit_label(unit)),
+        "phase (°)",
+    );
+    let p = ui.painter_at(rect);
+    let blue = palette::egui(palette::FORWARD);
+    for i in 1..resp.axis.len() {
+        let (s0, s1) = (
+            unit.from_rad_s(resp.axis[i - 1]),
+            unit.from_rad_s(resp.axis[i]),
+        );
+        p.line_segment(
+            [
+                ax.to_screen(s0, amp[i - 1] * 1e6),
+                ax.to_screen(s1, amp[i] * 1e6),
+            ],
+            Stroke::new(2.0, blue),
+        );
+        let (d0, d1) = (phase[i - 1].to_degrees(), phase[i].to_degrees());
+        if (d1 - d0).abs() < 180.0 {
+            p.line_segment(
+                [px.to_screen(s0, d0), px.to_screen(s1, d1)],
+                Stroke::new(2.0, blue),
+            );
+        }
+    }
+    for pk in whirl_solver::analysis::response::peaks(&resp.axis, &amp, None) {
+        let at = ax.to_screen(unit.from_rad_s(pk.speed), pk.amplitude * 1e6);
+        p.circle_stroke(at, 5.0, Stroke::new(1.5, Color32::BLACK));
+        p.text(
+            at + vec2(6.0, -4.0),
+            Align2::LEFT_BOTTOM,
+            format!(
+                "{:.0} {} · AF {:.1}",
+                unit.from_rad_s(pk.speed),
+                unit_label(unit),
+                pk.amplification_factor
+            ),
+            FontId::proportional(11.0),
+            Color32::BLACK,
+        );
+        let (a, b) = pk.half_power;
+        let y = pk.amplitude * 1e6 / std::f64::consts::SQRT_2;
+        p.line_segment(
+            [
+                ax.to_screen(unit.from_rad_s(a), y),
+                ax.to_screen(unit.from_rad_s(b), y),
+            ],
+            Stroke::new(1.0, Color32::from_gray(90)),
+        );
+    }
+    if let Some(h) = response.hover_pos()
+        && ax.rect.contains(h)
+    {
+        let (x, _) = ax.from_screen(h);
+        let i = nearest_index(&resp.axis, unit.to_rad_s(x));
+        response.on_hover_text_at_pointer(format!(
+            "{:.1} {}: {:.3} µm, {:.1}°",
+            unit.from_rad_s(resp.axis[i]),
+            unit_label(unit),
+            amp[i] * 1e6,
+            phase[i].to_degrees()
+        ));
+    }
+    rect
+}
+
+fn nearest_index(xs: &[f64], x: f64) -> usize {
+    xs.iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - x).abs().total_cmp(&(b.1 - x).abs()))
+        .map_or(0, |(i, _)| i)
+}
+
+fn no_unbalance(ui: &Ui, rect: Rect) {
+    ui.painter().text(
+        rect.center(),
+        Align2::CENTER_CENTER,
+        "The model has no unbalance: add one in the editor (Unbalances).",
+        FontId::proportional(13.0),
+        Color32::from_gray(60),
+    );
+}
+
+/// Polar plot of the unbalance response at the probe: the tip of the complex amplitude traced
+/// over the speed range, with speed labels along it.
+pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
+    let (rect, _) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let (Some(resp), Some(probe)) = (&sweep.response, sweep.probe) else {
+        no_unbalance(ui, rect);
+        return;
+    };
+    let (amp, phase) = resp.probe(probe);
+    let amax = amp.iter().copied().fold(0.0, f64::max).max(1e-30) * 1e6 * 1.1;
+    let area = plot_area(rect);
+    let side = area.width().min(area.height());
+    let sq = Rect::from_center_size(area.center(), vec2(side, side));
+    let ax = Axes {
+        rect: sq,
+        x: (-amax, amax),
+        y: (-amax, amax),
+    };
+    let name = format!(
+        "{}:{}",
+        sweep.model.nodes[probe.node].name,
+        probe.dir_name()
+    );
+    let p = ui.painter_at(rect);
+    p.text(
+        pos2(rect.center().x, rect.top() + 6.0),
+        Align2::CENTER_TOP,
+        format!("Polar plot at {name} (µm)"),
+        FontId::proportional(14.0),
+        Color32::from_gray(40),
+    );
+    for f in [0.25, 0.5, 0.75, 1.0] {
+        p.circle_stroke(
+            ax.to_screen(0.0, 0.0),
+            f as f32 * side / 2.0 / 1.1,
+            Stroke::new(1.0, Color32::from_gray(220)),
+        );
+        p.text(
+            ax.to_screen(0.0, f * amax / 1.1),
+            Align2::LEFT_BOTTOM,
+            format!("{:.3}", f * amax / 1.1),
+            FontId::proportional(10.0),
+            Color32::from_gray(110),
+        );
+    }
+    p.line_segment(
+        [ax.to_screen(-amax, 0.0), ax.to_screen(amax, 0.0)],
+        Stroke::new(1.0, Color32::from_gray(160)),
+    );
+    p.line_segment(
+        [ax.to_screen(0.0, -amax), ax.to_screen(0.0, amax)],
+        Stroke::new(1.0, Color32::from_gray(160)),
+    );
+    let pts: Vec<Pos2> = amp
+        .iter()
+        .zip(&phase)
+        .map(|(a, ph)| ax.to_screen(a * 1e6 * ph.cos(), a * 1e6 * ph.sin()))
+        .collect();
+    for (i, w) in pts.windows(2).enumerate() {
+        let t = i as f32 / pts.len().max(2) as f32;
+        let c = Color32::from_rgb(
+            (40.0 + 200.0 * t) as u8,
+            (100.0 * (1.0 - t) + 40.0) as u8,
+            (220.0 * (1.0 - t)) as u8,
+        );
+        p.line_segment([w[0], w[1]], Stroke::new(2.0, c));
+    }
+    // Speed labels, no two closer than 36 px.
+    let mut last: Option<Pos2> = None;
+    for i in 0..pts.len() {
+        if last.is_some_and(|q| q.distance(pts[i]) < 36.0) {
+            continue;
+        }
+        last = Some(pts[i]);
+        p.circle_filled(pts[i], 2.5, Color32::BLACK);
+        p.text(
+            pts[i] + vec2(4.0, -2.0),
+            Align2::LEFT_BOTTOM,
+            format!("{:.0}", unit.from_rad_s(resp.axis[i])),
+            FontId::proportional(10.0),
+            Color32::from_gray(40),
+        );
+    }
+}
+
+/// The orbits of every rotor node in the unbalance response at speed `speed` (rad/s): ellipses
+/// in each rotor's (a, b) plane on a common scale, coloured by their sense.
+pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
+    let (rect, _) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let Some(resp) = &sweep.response else {
+        no_unbalance(ui, rect);
+        return;
+    };
+    let i = nearest_index(&resp.axis, speed);
+    let Some(h) = resp.harmonics.get(i).and_then(|hs| hs.first()) else {
+        return;
+    };
+    let model = &sweep.model;
+    let nodes: Vec<(usize, usize)> = model
+        .rotors
+        .iter()
+        .enumerate()
+        .flat_map(|(r, rot)| rot.nodes.iter().map(move |&n| (r, n)))
+        .collect();
+    let p = ui.painter_at(rect);
+    p.text(
+        pos2(rect.center().x, rect.top() + 6.0),
+        Align2::CENTER_TOP,
+        format!(
+            "Unbalance orbits at {:.0} {} (common scale)",
+            unit.from_rad_s(resp.axis[i]),
+            unit_label(unit)
+        ),
+        FontId::proportional(14.0),
+        Color32::from_gray(40),
+    );
+    if nodes.is_empty() {
+        return;
+    }
+    let rmax = nodes
+        .iter()
+        .map(|&(r, n)| whirl_solver::analysis::response::orbit(&h.q, n, &model.rotors[r].frame).0)
+        .fold(0.0, f64::max)
+        .max(1e-30);
+    let cols = (nodes.len() as f32).sqrt().ceil() as usize;
+    let rows = nodes.len().div_ceil(cols);
+    let area = Rect::from_min_max(rect.min + vec2(8.0, 28.0), rect.max - vec2(8.0, 8.0));
+    let cw = area.width() / cols as f32;
+    let ch = area.height() / rows as f32;
+    let radius = 0.42 * cw.min(ch);
+    for (k, &(r, n)) in nodes.iter().enumerate() {
+        let c = area.min
+            + vec2(
+                (k % cols) as f32 * cw + cw / 2.0,
+                (k / cols) as f32 * ch + ch / 2.0,
+            );
+        let frame = &model.rotors[r].frame;
+        let at = |v: [f64; 3]| {
+            (0..3).fold(whirl_solver::c64::new(0.0, 0.0), |s, d| {
+                s + h.q[n * 6 + d] * v[d]
+            })
+        };
+        let (za, zb) = (at(frame.a), at(frame.b));
+        let (_, _, forward) = whirl_solver::analysis::response::orbit(&h.q, n, frame);
+        let color = palette::egui(if forward {
+            palette::FORWARD
+        } else {
+            palette::BACKWARD
+        });
+        let pt = |t: f64| {
+            let (s, co) = t.sin_cos();
+            let x = (za.re * co - za.im * s) / rmax;
+            let y = (zb.re * co - zb.im * s) / rmax;
+            c + vec2(x as f32 * radius, -y as f32 * radius)
+        };
+        p.circle_stroke(c, radius, Stroke::new(1.0, Color32::from_gray(225)));
+        let pts: Vec<Pos2> = (0..=64)
+            .map(|j| pt(std::f64::consts::TAU * j as f64 / 64.0))
+            .collect();
+        p.add(Shape::line(pts, Stroke::new(2.0, color)));
+        p.circle_filled(pt(0.0), 3.0, color);
+        p.text(
+            c + vec2(0.0, radius + 2.0),
+            Align2::CENTER_TOP,
+            model.nodes[n].name.clone(),
+            FontId::proportional(10.0),
+            Color32::from_gray(40),
+        );
+    }
+}

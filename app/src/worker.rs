@@ -10,6 +10,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use whirl_solver::analysis::response::{Probe, Response, ResponseOptions, unbalance_response};
 use whirl_solver::analysis::{
     self, Campbell, CampbellError, CampbellOptions, CriticalOptions, CriticalSpeed, Method,
     ModeOptions, Modes, Onset, OrderCrossing, SweepControl,
@@ -86,6 +87,10 @@ pub struct Sweep {
     pub criticals: Vec<CriticalSpeed>,
     /// Instability onsets.
     pub onsets: Vec<Onset>,
+    /// Unbalance response over the speed range (401 speeds), when the model has unbalances.
+    pub response: Option<Response>,
+    /// Its probe: the first unbalance's node, x.
+    pub probe: Option<Probe>,
     /// Wall time of the solve.
     pub elapsed: Duration,
 }
@@ -361,6 +366,17 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
     )
     .unwrap_or_default();
     let onsets = analysis::instability_onsets(&campbell);
+    let first = settings.speeds.first().copied().unwrap_or(0.0);
+    let fine: Vec<f64> = (0..401)
+        .map(|i| first + (top - first) * i as f64 / 400.0)
+        .collect();
+    let response = (!model.unbalances.is_empty())
+        .then(|| unbalance_response(&model, &system, &fine, &ResponseOptions::default()).ok())
+        .flatten();
+    let probe = model.unbalances.first().map(|u| Probe {
+        node: u.node,
+        dir: 0,
+    });
     Reply::Sweep(Box::new(Sweep {
         id,
         model,
@@ -369,6 +385,8 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
         crossings,
         criticals,
         onsets,
+        response,
+        probe,
         elapsed: start.elapsed(),
     }))
 }

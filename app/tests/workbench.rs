@@ -498,3 +498,46 @@ fn dropping_a_model_file_opens_and_solves_it() {
     assert_eq!(app.path.as_deref(), Some(path.as_path()));
     assert!(app.status.contains("broken.toml"), "{}", app.status);
 }
+
+#[test]
+fn the_bode_peak_is_drawn_at_the_computed_peak_speed() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/models/friswell_5_9_5_unbalance.toml");
+    let text = std::fs::read_to_string(&path).expect("model");
+    let doc = whirl_solver::model::parse_document(&text, "friswell_5_9_5_unbalance.toml")
+        .expect("parses");
+    let mut app = WhirlApp::new(doc, None, Arc::new(|| {}));
+    app.anim.playing = false;
+    let top = SpeedUnit::Rpm.to_rad_s(5000.0);
+    app.settings.speeds = (0..=50).map(|i| top * i as f64 / 50.0).collect();
+    app.resolve();
+    app.wait_for_solver(SOLVE);
+    let size = [800u32, 500];
+    let img = rendered(&mut app, View::Bode, size);
+    let sweep = app.sweep.clone().expect("solved");
+    let resp = sweep.response.as_ref().expect("a response");
+    let (amp, _) = resp.probe(sweep.probe.expect("a probe"));
+    let peak = whirl_solver::analysis::response::peaks(&resp.axis, &amp, None)[0];
+    // The amplitude axes span the top half of the Bode rect (see plots::bode).
+    let rect = app.response_rect.expect("drawn");
+    let top_half = egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), rect.center().y));
+    let area = whirl::plots::plot_area(top_half);
+    // The highest curve pixel inside the amplitude axes.
+    let mut best = (u32::MAX, 0u32);
+    for y in area.top() as u32 + 2..area.bottom() as u32 {
+        for x in area.left() as u32 + 2..area.right() as u32 - 2 {
+            if near(img.get_pixel(x, y).0, palette::FORWARD, 30) && y < best.0 {
+                best = (y, x);
+            }
+        }
+    }
+    assert!(best.0 < u32::MAX, "no curve drawn");
+    let want_x =
+        area.left() + (SpeedUnit::Rpm.from_rad_s(peak.speed) / 5000.0) as f32 * area.width();
+    assert!(
+        (best.1 as f32 - want_x).abs() <= 3.0,
+        "peak drawn at x = {}, computed {want_x:.1} ({} rad/s)",
+        best.1,
+        peak.speed
+    );
+}
