@@ -823,16 +823,16 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
     }
     // Speed labels, no two closer than 36 px.
     let mut last: Option<Pos2> = None;
-    for i in 0..pts.len() {
-        if last.is_some_and(|q| q.distance(pts[i]) < 36.0) {
+    for (&pt, &speed) in pts.iter().zip(&resp.axis) {
+        if last.is_some_and(|q| q.distance(pt) < 36.0) {
             continue;
         }
-        last = Some(pts[i]);
-        p.circle_filled(pts[i], 2.5, Color32::BLACK);
+        last = Some(pt);
+        p.circle_filled(pt, 2.5, Color32::BLACK);
         p.text(
-            pts[i] + vec2(4.0, -2.0),
+            pt + vec2(4.0, -2.0),
             Align2::LEFT_BOTTOM,
-            format!("{:.0}", unit.from_rad_s(resp.axis[i])),
+            format!("{:.0}", unit.from_rad_s(speed)),
             FontId::proportional(10.0),
             Color32::from_gray(40),
         );
