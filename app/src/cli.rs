@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use serde_json::{Value, json};
 use whirl_solver::analysis::response::{self, Probe, Response, ResponseMethod, ResponseOptions};
+use whirl_solver::analysis::transient::{SpeedProfile, TransientOptions};
 use whirl_solver::analysis::{self, ModeOptions, Modes};
 use whirl_solver::assembly::System;
 use whirl_solver::model::{Document, FeModel, load_file, load_str};
@@ -101,6 +102,9 @@ enum Command {
     /// Frequency response function at a fixed rotor speed: a unit force at one DOF, the
     /// response at another.
     Frf(FrfArgs),
+    /// Transient response through a speed profile (run-up, coast-down, constant): Newmark
+    /// average acceleration, unbalance forces with their Ω̇ terms.
+    Transient(TransientArgs),
     /// Opens the workbench window on a model.
     App {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -142,6 +146,32 @@ struct UnbalanceArgs {
     #[arg(long, conflicts_with = "csv")]
     json: bool,
     /// Write speed, amplitude and phase of every probe to a CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+/// Arguments of `whirl transient`.
+#[derive(clap::Args)]
+struct TransientArgs {
+    /// Model file (whirl/1 TOML).
+    model: PathBuf,
+    /// Speed profile: ramp:FROM:TO:DURATION (e.g. ramp:0:10000rpm:5s), const:SPEED:DURATION,
+    /// or table:FILE (CSV lines `time_s,speed_rad_s`).
+    #[arg(long)]
+    profile: String,
+    /// Time step, s (default: 1/40 of the period at the top speed, at most 1e-3).
+    #[arg(long)]
+    dt: Option<String>,
+    /// Output DOF NODE:x|y|z (repeatable); default: x and y at every disk and unbalance node.
+    #[arg(long)]
+    probe: Vec<String>,
+    /// Include gravity as a constant load.
+    #[arg(long)]
+    gravity: bool,
+    /// Print one JSON object.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Write time, speed and the probes' displacements to a CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
 }
@@ -243,6 +273,7 @@ pub fn run() -> ExitCode {
         Command::App { model } => open_app(model.as_deref()),
         Command::Unbalance(args) => unbalance(&args),
         Command::Frf(args) => frf(&args),
+        Command::Transient(args) => transient(&args),
         Command::Render(args) => render(&args),
         Command::Check { model } => check(model.as_deref()),
         Command::Modes {
@@ -439,14 +470,7 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
         probes.push(parse_probe(&model, "--probe", p)?);
     }
     if probes.is_empty() {
-        let mut nodes: Vec<usize> = model.disks.iter().map(|d| d.node).collect();
-        nodes.extend(model.unbalances.iter().map(|u| u.node));
-        nodes.sort_unstable();
-        nodes.dedup();
-        for n in nodes {
-            probes.push(Probe { node: n, dir: 0 });
-            probes.push(Probe { node: n, dir: 1 });
-        }
+        probes = default_probes(&model);
     }
     let operating = match &a.operating {
         None => None,
@@ -512,6 +536,210 @@ fn frf(a: &FrfArgs) -> Result<String, Failure> {
         a.json,
         a.csv.as_deref(),
     )
+}
+
+fn default_probes(model: &FeModel) -> Vec<Probe> {
+    let mut nodes: Vec<usize> = model.disks.iter().map(|d| d.node).collect();
+    nodes.extend(model.unbalances.iter().map(|u| u.node));
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
+        .into_iter()
+        .flat_map(|n| [Probe { node: n, dir: 0 }, Probe { node: n, dir: 1 }])
+        .collect()
+}
+
+fn parse_duration(s: &str) -> Option<f64> {
+    let t = s.trim();
+    let v = t
+        .strip_suffix("ms")
+        .map(|v| (v, 1e-3))
+        .or_else(|| t.strip_suffix('s').map(|v| (v, 1.0)));
+    let (num, scale) = v.unwrap_or((t, 1.0));
+    num.trim()
+        .parse::<f64>()
+        .ok()
+        .map(|x| x * scale)
+        .filter(|x| x.is_finite() && *x > 0.0)
+}
+
+fn parse_profile(s: &str) -> Result<SpeedProfile, Failure> {
+    let bad = |why: &str| {
+        user(format!(
+            "error: --profile '{s}': {why} (ramp:0:10000rpm:5s, const:3000rpm:2s or table:FILE)"
+        ))
+    };
+    let parts: Vec<&str> = s.split(':').collect();
+    // A bare number takes the unit of the other end (ramp:0:10000rpm:5s).
+    let speed = |v: &str, unit_from: &str| {
+        parse_speed(v)
+            .or_else(|e| {
+                let unit = unit_from
+                    .trim()
+                    .trim_start_matches(|c: char| c.is_ascii_digit() || ".+-eE".contains(c));
+                match v.trim().parse::<f64>() {
+                    Ok(_) if !unit.is_empty() => parse_speed(&format!("{}{unit}", v.trim())),
+                    _ => Err(e),
+                }
+            })
+            .map_err(|e| bad(&e.to_string()))
+    };
+    let profile = match parts.as_slice() {
+        ["ramp", a, b, d] => {
+            let to = speed(b, b)?;
+            let from = speed(a, b)?;
+            let d = parse_duration(d)
+                .ok_or_else(|| bad("the duration must be a positive time, e.g. 5s"))?;
+            SpeedProfile::ramp(from, to, d)
+        }
+        ["const", w, d] => {
+            let w = speed(w, w)?;
+            let d = parse_duration(d)
+                .ok_or_else(|| bad("the duration must be a positive time, e.g. 2s"))?;
+            SpeedProfile::constant(w, d)
+        }
+        ["table", file @ ..] => {
+            let file = file.join(":");
+            let text = std::fs::read_to_string(&file).map_err(|e| bad(&format!("{file}: {e}")))?;
+            let mut times = Vec::new();
+            let mut speeds = Vec::new();
+            for (ln, line) in text.lines().enumerate() {
+                let line = line.trim();
+                if line.is_empty() || line.starts_with('#') || line.starts_with("time") {
+                    continue;
+                }
+                let cols: Vec<&str> = line.split(',').collect();
+                let num = |c: Option<&&str>| c.and_then(|v| v.trim().parse::<f64>().ok());
+                match (num(cols.first()), num(cols.get(1))) {
+                    (Some(t), Some(w)) => {
+                        times.push(t);
+                        speeds.push(w);
+                    }
+                    _ => {
+                        return Err(bad(&format!(
+                            "{file}:{}: expected time_s,speed_rad_s",
+                            ln + 1
+                        )));
+                    }
+                }
+            }
+            SpeedProfile { times, speeds }
+        }
+        _ => return Err(bad("unknown form")),
+    };
+    profile.check().map_err(|e| bad(&e))?;
+    Ok(profile)
+}
+
+fn transient(a: &TransientArgs) -> Result<String, Failure> {
+    let (model, system) = load(Some(&a.model))?;
+    let profile = parse_profile(&a.profile)?;
+    let top = profile.speeds.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+    let dt = match &a.dt {
+        Some(s) => parse_duration(s).ok_or_else(|| {
+            user(format!(
+                "error: --dt '{s}': expected a positive time step in s"
+            ))
+        })?,
+        None => {
+            if top > 0.0 {
+                (std::f64::consts::TAU / top / 40.0).min(1e-3)
+            } else {
+                1e-3
+            }
+        }
+    };
+    let steps = profile.end() / dt;
+    if steps > 2e7 {
+        return Err(user(format!(
+            "error: --dt {dt}: {steps:.0} steps; at most 2e7"
+        )));
+    }
+    let mut probes = Vec::new();
+    for p in &a.probe {
+        probes.push(parse_probe(&model, "--probe", p)?);
+    }
+    if probes.is_empty() {
+        probes = default_probes(&model);
+    }
+    // At most about 20 000 samples in the output.
+    let every = ((steps / 20_000.0).ceil() as usize).max(1);
+    let opts = TransientOptions {
+        dt,
+        gravity: a.gravity,
+        initial: None,
+        every,
+    };
+    let r = whirl_solver::analysis::transient::transient(&model, &system, &profile, &opts)
+        .map_err(|e| match e {
+            analysis::SolveError::Unsupported(m) => user(format!("error: {m}")),
+            e => solver(e),
+        })?;
+    let histories: Vec<(Probe, Vec<f64>)> = probes
+        .iter()
+        .map(|&p| (p, r.history(p.node * 6 + p.dir)))
+        .collect();
+    // The largest excursion of each probe and the speed at which it happens.
+    let peaks: Vec<(Probe, f64, f64, f64)> =
+        histories
+            .iter()
+            .map(|(p, h)| {
+                let (i, m) = h.iter().enumerate().fold((0, 0.0), |b, (i, x)| {
+                    if x.abs() > b.1 { (i, x.abs()) } else { b }
+                });
+                (*p, m, r.speed[i], r.t[i])
+            })
+            .collect();
+    if let Some(file) = &a.csv {
+        let mut out = String::from("t_s,speed_rad_s");
+        for (p, _) in &histories {
+            out += &format!(",{} m", probe_name(&model, *p));
+        }
+        out.push('\n');
+        for i in 0..r.t.len() {
+            out += &format!("{},{}", r.t[i], r.speed[i]);
+            for (_, h) in &histories {
+                out += &format!(",{}", h[i]);
+            }
+            out.push('\n');
+        }
+        std::fs::write(file, out)
+            .map_err(|e| user(format!("error: --csv {}: {e}", file.display())))?;
+    }
+    if a.json {
+        let probes: Vec<Value> = histories
+            .iter()
+            .map(|(p, h)| json!({"node": model.nodes[p.node].name, "dir": p.dir_name(), "displacement_m": h}))
+            .collect();
+        let pk: Vec<Value> = peaks
+            .iter()
+            .map(|(p, m, w, t)| json!({"probe": probe_name(&model, *p), "amplitude_m": m, "speed_rad_s": w, "t_s": t}))
+            .collect();
+        return Ok(json!({"t_s": r.t, "speed_rad_s": r.speed, "probes": probes, "peaks": pk, "dt_s": dt, "steps": r.steps}).to_string());
+    }
+    let mut out = format!(
+        "TRANSIENT {} steps of {:.3e} s over {:.3} s, {} factorisations\n{:<14} {:>12} {:>12} {:>10} {:>10}\n",
+        r.steps,
+        dt,
+        profile.end(),
+        r.factorisations,
+        "probe",
+        "peak [m]",
+        "at [rad/s]",
+        "[rpm]",
+        "t [s]"
+    );
+    for (p, m, w, t) in &peaks {
+        out += &format!(
+            "{:<14} {:>12.4e} {:>12.2} {:>10.0} {:>10.4}\n",
+            probe_name(&model, *p),
+            m,
+            w,
+            SpeedUnit::Rpm.from_rad_s(*w),
+            t
+        );
+    }
+    Ok(out.trim_end().to_owned())
 }
 
 fn read_doc(path: Option<&Path>) -> Result<Document, Failure> {
@@ -1281,6 +1509,25 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         "direct sparse solve per speed, 3 unbalances".into(),
     ));
     eprintln!("bench: unbalance_340dof_401 {t:.4} s");
+
+    let profile = SpeedProfile::ramp(0.0, 10000.0 * rpm, 5.0);
+    let topts = TransientOptions {
+        dt: 5e-5,
+        every: 100,
+        ..TransientOptions::default()
+    };
+    let t = time_median(runs.min(3), || {
+        whirl_solver::analysis::transient::transient(&model, &system, &profile, &topts)
+            .map(drop)
+            .map_err(solver)
+    })?;
+    cases.push((
+        "runup_340dof_5s_1e5steps".into(),
+        t,
+        3.0,
+        "Newmark, 0 to 10 000 rpm in 5 s".into(),
+    ));
+    eprintln!("bench: runup_340dof_5s_1e5steps {t:.4} s");
 
     let (model, system) = build(&bench::rotor_in_casing(2000))?;
     let opts = analysis::CampbellOptions {

@@ -628,3 +628,53 @@ fn forced_response_argument_errors() {
         assert!(!stderr(&o).contains("panicked"));
     }
 }
+
+#[test]
+fn transient_json_contract_and_run_up_peak() {
+    let v = json(&[
+        "transient",
+        "assets/models/friswell_5_9_5_unbalance.toml",
+        "--profile",
+        "ramp:0:1500rpm:60s",
+        "--probe",
+        "D1:x",
+        "--json",
+    ]);
+    let t = v["t_s"].as_array().unwrap();
+    let w = v["speed_rad_s"].as_array().unwrap();
+    assert_eq!(t.len(), w.len());
+    assert!((t.last().unwrap().as_f64().unwrap() - 60.0).abs() < 1e-9);
+    let d = v["probes"][0]["displacement_m"].as_array().unwrap();
+    assert_eq!(d.len(), t.len());
+    assert_eq!(v["probes"][0]["node"], "D1");
+    // A slow run-up peaks near the first forward critical speed of 5.9.5 (ω_d 87.26 rad/s at
+    // rest, 88.41 at 4000 rpm in the validation table).
+    let peak = v["peaks"][0]["speed_rad_s"].as_f64().unwrap();
+    assert!((86.0..91.0).contains(&peak), "{peak}");
+}
+
+#[test]
+fn transient_argument_errors() {
+    for (args, needle) in [
+        (vec!["--profile", "ramp:0:fast:1s"], "--profile"),
+        (vec!["--profile", "ramp:0:1000rpm:-1s"], "duration"),
+        (vec!["--profile", "spin"], "unknown form"),
+        (vec!["--profile", "table:/no/such.csv"], "/no/such.csv"),
+        (vec!["--profile", "const:1000rpm:1s", "--dt", "0"], "--dt"),
+        (
+            vec!["--profile", "const:1000rpm:1000s", "--dt", "1e-9"],
+            "at most",
+        ),
+        (
+            vec!["--profile", "const:1000rpm:1s", "--probe", "X:y"],
+            "--probe",
+        ),
+    ] {
+        let mut all = vec!["transient", "assets/models/friswell_5_9_5_unbalance.toml"];
+        all.extend(args.iter());
+        let o = whirl(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{all:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+}

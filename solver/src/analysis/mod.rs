@@ -6,6 +6,7 @@ pub mod modes;
 pub mod response;
 pub mod statics;
 pub mod summary;
+pub mod transient;
 
 pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,

@@ -307,14 +307,15 @@ impl Solver {
 /// G and Kc, and every bearing coefficient's unit stamp. A sweep then combines them straight
 /// into the factorisation's pattern, with no assembly per speed.
 #[derive(Clone)]
-struct Terms {
-    pieces: Vec<Sparse>,
-    kinds: Vec<Piece>,
-    pattern: ShiftPattern,
+pub(crate) struct Terms {
+    pub(crate) pieces: Vec<Sparse>,
+    pub(crate) kinds: Vec<Piece>,
+    pub(crate) pattern: ShiftPattern,
 }
 
+/// What one piece of [`Terms`] is.
 #[derive(Clone, Copy)]
-enum Piece {
+pub(crate) enum Piece {
     K,
     C,
     M,
@@ -328,7 +329,7 @@ enum Piece {
 }
 
 impl Terms {
-    fn new(system: &System) -> Result<Self, SolveError> {
+    pub(crate) fn new(system: &System) -> Result<Self, SolveError> {
         let n = system.dofs.n();
         let mut pieces = vec![system.k.clone(), system.c.clone(), system.m.clone()];
         let mut kinds = vec![Piece::K, Piece::C, Piece::M];
@@ -375,6 +376,25 @@ impl Terms {
             kinds,
             pattern,
         })
+    }
+
+    /// The bearing coefficients of every stamp at reference speed `omega_ref`, and the bearings
+    /// read outside their tables.
+    pub(crate) fn bearing_coefs(
+        system: &System,
+        omega_ref: f64,
+    ) -> (Vec<crate::model::BearingCoefs>, Vec<String>) {
+        let mut coefs = Vec::with_capacity(system.bearings.len());
+        let mut clamped = Vec::new();
+        for st in &system.bearings {
+            let b = &system.bearing_tables[st.bearing];
+            let (c, outside) = b.coefs_at(system.rotor_speed(b.rotor, omega_ref).abs());
+            if outside && !clamped.contains(&b.name) {
+                clamped.push(b.name.clone());
+            }
+            coefs.push(c);
+        }
+        (coefs, clamped)
     }
 
     /// The weight of every piece at (Ω_ref, ω), and the bearings read outside their tables.

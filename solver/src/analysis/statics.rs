@@ -26,6 +26,29 @@ pub struct StaticResult {
     pub reactions: Vec<BearingReaction>,
 }
 
+/// The gravity load on the free DOFs: f = Tᵀ·M_full·g.
+pub(crate) fn gravity_load(model: &FeModel, system: &System) -> Vec<f64> {
+    let nf = system.dofs.n_full;
+    let g_full: Vec<f64> = (0..nf)
+        .map(|i| if i % 6 < 3 { model.gravity[i % 6] } else { 0.0 })
+        .collect();
+    let mut f_full = vec![0.0; nf];
+    let a = &system.m_full;
+    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+    for j in 0..nf {
+        for p in cp[j]..cp[j + 1] {
+            f_full[ri[p]] += v[p] * g_full[j];
+        }
+    }
+    let mut f = vec![0.0; system.dofs.n()];
+    for (fi, combo) in system.dofs.combos.iter().enumerate() {
+        for &(r, w) in combo {
+            f[r] += w * f_full[fi];
+        }
+    }
+    f
+}
+
 /// Solves K q = f_g at zero speed, where f_g = M·g on every node's translations.
 ///
 /// A model that is free in some direction (e.g. axially) is fine as long as gravity has no
@@ -38,26 +61,10 @@ pub fn static_gravity(model: &FeModel, system: &System) -> Result<StaticResult, 
     if n > crate::eigen::MAX_DENSE_DOFS {
         return Err(crate::eigen::EigenError::TooLarge(n).into());
     }
-    let nf = system.dofs.n_full;
-    let g_full: Vec<f64> = (0..nf)
-        .map(|i| if i % 6 < 3 { model.gravity[i % 6] } else { 0.0 })
-        .collect();
-    // f_full = M_full · g, then reduce: f = Tᵀ f_full.
-    let mut f_full = vec![0.0; nf];
-    {
-        let a = &system.m_full;
-        let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
-        for j in 0..nf {
-            for p in cp[j]..cp[j + 1] {
-                f_full[ri[p]] += v[p] * g_full[j];
-            }
-        }
-    }
+    let load = gravity_load(model, system);
     let mut f = Mat::<f64>::zeros(n, 1);
-    for (fi, combo) in system.dofs.combos.iter().enumerate() {
-        for &(r, w) in combo {
-            f[(r, 0)] += w * f_full[fi];
-        }
+    for (r, v) in load.iter().enumerate() {
+        f[(r, 0)] = *v;
     }
     let sm = system.at_speed(0.0);
     let k = dense(&sm.k);
