@@ -232,3 +232,103 @@ fn a_model_without_unbalance_is_told_so() {
         .expect_err("no unbalance");
     assert!(e.to_string().contains("no unbalances"), "{e}");
 }
+
+mod harmonic_balance {
+    use super::*;
+    use whirl_solver::analysis::harmonic::{
+        Direction, HarmonicOptions, harmonic_balance, peak_over_period,
+    };
+
+    fn zu_ji(cubic: f64) -> (whirl_solver::model::FeModel, whirl_solver::assembly::System) {
+        let (mut doc, _, _) = load("zu_ji_cubic");
+        for b in &mut doc.bearings {
+            b.cubic = Some([cubic, cubic]);
+        }
+        from_doc(&doc)
+    }
+
+    fn speeds() -> Vec<f64> {
+        (0..241).map(|i| 60.0 + i as f64).collect()
+    }
+
+    #[test]
+    fn with_linear_springs_it_is_the_linear_response() {
+        // The cubic coefficients are there but zero: the whole AFT–Newton path runs.
+        let (model, system) = zu_ji(0.0);
+        let s = speeds();
+        let hb =
+            harmonic_balance(&model, &system, &s, &HarmonicOptions::default()).expect("solves");
+        assert_eq!(hb.failed_at, None);
+        let lin =
+            unbalance_response(&model, &system, &s, &ResponseOptions::default()).expect("solves");
+        let disk = model.node_index("disk").expect("disk");
+        for (i, hs) in hb.response.harmonics.iter().enumerate() {
+            let a = hs[0].q[disk * 6];
+            let b = lin.harmonics[i][0].q[disk * 6];
+            assert!((a - b).norm() <= 1e-8 * b.norm(), "{}: {a} vs {b}", s[i]);
+            for h in &hs[1..] {
+                assert!(h.q[disk * 6].norm() <= 1e-10 * b.norm());
+            }
+        }
+    }
+
+    #[test]
+    fn the_cubic_bearings_jump_at_different_speeds_up_and_down() {
+        let (model, system) = zu_ji(1e12);
+        let s = speeds();
+        let disk = model.node_index("disk").expect("disk");
+        let run = |direction| {
+            let hb = harmonic_balance(
+                &model,
+                &system,
+                &s,
+                &HarmonicOptions {
+                    harmonics: 3,
+                    direction,
+                    ..HarmonicOptions::default()
+                },
+            )
+            .expect("solves");
+            assert_eq!(hb.failed_at, None, "Newton failed");
+            let mut pts: Vec<(f64, f64)> = hb
+                .response
+                .axis
+                .iter()
+                .zip(&hb.response.harmonics)
+                .map(|(w, hs)| (*w, peak_over_period(hs, disk * 6)))
+                .collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            pts
+        };
+        let up = run(Direction::Up);
+        let down = run(Direction::Down);
+        // The largest change of amplitude from one speed to the next: a jump.
+        let jump = |pts: &[(f64, f64)]| {
+            pts.windows(2)
+                .map(|w| ((w[1].1 / w[0].1).ln().abs(), 0.5 * (w[0].0 + w[1].0)))
+                .fold((0.0, 0.0), |b, x| if x.0 > b.0 { x } else { b })
+        };
+        let (ju, su) = jump(&up);
+        let (jd, sd) = jump(&down);
+        assert!(
+            ju.max(jd) > 0.2,
+            "no jump: up {ju} at {su} rad/s, down {jd} at {sd} rad/s"
+        );
+        // Hysteresis: somewhere the two sweeps sit on different branches.
+        let apart = up
+            .iter()
+            .zip(&down)
+            .map(|(u, d)| (u.1 / d.1).ln().abs())
+            .fold(0.0, f64::max);
+        assert!(apart > 0.2, "up and down sweeps agree everywhere ({apart})");
+        // Where both sweeps jump, they jump at different speeds.
+        if ju > 0.2 && jd > 0.2 {
+            assert!((su - sd).abs() > 2.0, "both jump at {su} / {sd} rad/s");
+        }
+        // Hardening springs stiffen the rotor: below the resonance it moves less than the linear one.
+        let lin = unbalance_response(&model, &system, &s[..1], &ResponseOptions::default())
+            .expect("solves");
+        let a_lin = lin.harmonics[0][0].q[disk * 6].norm();
+        assert!(up[0].1 < a_lin, "{} vs {a_lin}", up[0].1);
+    }
+}

@@ -105,6 +105,9 @@ enum Command {
     /// Transient response through a speed profile (run-up, coast-down, constant): Newmark
     /// average acceleration, unbalance forces with their Ω̇ terms.
     Transient(TransientArgs),
+    /// Harmonic balance: the periodic unbalance response with the cubic bearing springs, swept
+    /// up or down the speed range (jumps and hysteresis).
+    Harmonic(HarmonicArgs),
     /// Opens the workbench window on a model.
     App {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
@@ -148,6 +151,28 @@ struct UnbalanceArgs {
     /// Write speed, amplitude and phase of every probe to a CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
+}
+
+/// Arguments of `whirl harmonic`.
+#[derive(clap::Args)]
+struct HarmonicArgs {
+    /// Model file (whirl/1 TOML) with `cubic` bearings and `[[unbalances]]`.
+    model: PathBuf,
+    /// Speed range start:stop:count.
+    #[arg(long, default_value = "60:300rad/s:241")]
+    speeds: String,
+    /// Harmonics of the rotor speed kept (1 to 50).
+    #[arg(long, default_value = "3")]
+    harmonics: String,
+    /// Sweep direction: up, down or both.
+    #[arg(long, default_value = "up")]
+    sweep: String,
+    /// Output DOF NODE:x|y|z (repeatable); default: x and y at every disk and unbalance node.
+    #[arg(long)]
+    probe: Vec<String>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Arguments of `whirl transient`.
@@ -274,6 +299,7 @@ pub fn run() -> ExitCode {
         Command::Unbalance(args) => unbalance(&args),
         Command::Frf(args) => frf(&args),
         Command::Transient(args) => transient(&args),
+        Command::Harmonic(args) => harmonic(&args),
         Command::Render(args) => render(&args),
         Command::Check { model } => check(model.as_deref()),
         Command::Modes {
@@ -536,6 +562,137 @@ fn frf(a: &FrfArgs) -> Result<String, Failure> {
         a.json,
         a.csv.as_deref(),
     )
+}
+
+fn harmonic(a: &HarmonicArgs) -> Result<String, Failure> {
+    use whirl_solver::analysis::harmonic::{
+        Direction, HarmonicOptions, harmonic_balance, peak_over_period,
+    };
+    let (model, system) = load(Some(&a.model))?;
+    let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
+    let nh = parse_positive("--harmonics", &a.harmonics)?;
+    if nh > 50 {
+        return Err(user(format!("error: --harmonics {nh}: at most 50")));
+    }
+    let dirs = match a.sweep.as_str() {
+        "up" => vec![Direction::Up],
+        "down" => vec![Direction::Down],
+        "both" => vec![Direction::Up, Direction::Down],
+        s => {
+            return Err(user(format!(
+                "error: --sweep '{s}': expected up, down or both"
+            )));
+        }
+    };
+    if !model.bearings.iter().any(|b| b.cubic.is_some()) {
+        eprintln!(
+            "note: {}: no bearing has a `cubic` term; the response is the linear one",
+            a.model.display()
+        );
+    }
+    let mut probes = Vec::new();
+    for p in &a.probe {
+        probes.push(parse_probe(&model, "--probe", p)?);
+    }
+    if probes.is_empty() {
+        probes = default_probes(&model);
+    }
+    let mut sweeps = Vec::new();
+    let mut text = String::new();
+    for d in dirs {
+        let opts = HarmonicOptions {
+            harmonics: nh,
+            direction: d,
+            ..HarmonicOptions::default()
+        };
+        let r = harmonic_balance(&model, &system, &speeds, &opts).map_err(|e| match e {
+            analysis::SolveError::Unsupported(m) => {
+                user(format!("error: {}: {m}", a.model.display()))
+            }
+            e => solver(e),
+        })?;
+        let name = if d == Direction::Up { "up" } else { "down" };
+        let resp = &r.response;
+        let data: Vec<(Probe, Vec<f64>, Vec<f64>)> = probes
+            .iter()
+            .map(|&p| {
+                let dof = p.node * 6 + p.dir;
+                let amp: Vec<f64> = resp
+                    .harmonics
+                    .iter()
+                    .map(|hs| peak_over_period(hs, dof))
+                    .collect();
+                let ph: Vec<f64> = resp.harmonics.iter().map(|hs| hs[0].q[dof].arg()).collect();
+                (p, amp, ph)
+            })
+            .collect();
+        // The largest change from one speed to the next: where the response jumps.
+        let jumps: Vec<(Probe, f64, f64)> = data
+            .iter()
+            .filter_map(|(p, amp, _)| {
+                resp.axis
+                    .windows(2)
+                    .zip(amp.windows(2))
+                    .map(|(s, v)| ((v[1] / v[0]).ln().abs(), 0.5 * (s[0] + s[1])))
+                    .filter(|(j, _)| j.is_finite())
+                    .fold(None, |b: Option<(f64, f64)>, x| match b {
+                        Some(b) if b.0 >= x.0 => Some(b),
+                        _ => Some(x),
+                    })
+                    .filter(|(j, _)| *j > 0.2)
+                    .map(|(j, s)| (*p, s, j.exp()))
+            })
+            .collect();
+        if let Some(f) = r.failed_at {
+            eprintln!(
+                "warning: sweep {name}: Newton did not converge at {f} rad/s; the results stop there"
+            );
+        }
+        if a.json {
+            let pv: Vec<Value> = data
+                .iter()
+                .map(|(p, amp, ph)| json!({"node": model.nodes[p.node].name, "dir": p.dir_name(), "amplitude_m": amp, "phase_rad": ph}))
+                .collect();
+            let jv: Vec<Value> = jumps
+                .iter()
+                .map(|(p, s, ratio)| json!({"probe": probe_name(&model, *p), "speed_rad_s": s, "ratio": ratio}))
+                .collect();
+            sweeps.push(json!({"sweep": name, "speeds_rad_s": resp.axis, "probes": pv, "jumps": jv,
+                "newton_iterations": r.iterations, "failed_at_rad_s": r.failed_at, "harmonics": nh}));
+        } else {
+            text += &format!(
+                "HARMONIC BALANCE sweep {name}, {nh} harmonics, {} speeds\n",
+                resp.axis.len()
+            );
+            for (p, amp, _) in &data {
+                let (i, m) = amp
+                    .iter()
+                    .enumerate()
+                    .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+                text += &format!(
+                    "{:<14} largest {:.4e} m at {:.1} rad/s\n",
+                    probe_name(&model, *p),
+                    m,
+                    resp.axis.get(i).copied().unwrap_or(0.0)
+                );
+            }
+            for (p, s, ratio) in &jumps {
+                text += &format!(
+                    "{:<14} jumps ×{ratio:.2} at {s:.1} rad/s\n",
+                    probe_name(&model, *p)
+                );
+            }
+            text.push('\n');
+        }
+    }
+    if a.json {
+        return Ok(if sweeps.len() == 1 {
+            sweeps.remove(0).to_string()
+        } else {
+            json!({"sweeps": sweeps}).to_string()
+        });
+    }
+    Ok(text.trim_end().to_owned())
 }
 
 fn default_probes(model: &FeModel) -> Vec<Probe> {
@@ -930,6 +1087,10 @@ pub const SHIPPED_MODELS: &[(&str, &str)] = &[
     (
         "two_rotor_gearbox.toml",
         include_str!("../../assets/models/two_rotor_gearbox.toml"),
+    ),
+    (
+        "zu_ji_cubic.toml",
+        include_str!("../../assets/models/zu_ji_cubic.toml"),
     ),
 ];
 
@@ -1528,6 +1689,35 @@ fn bench(json: bool, runs: &str) -> Result<String, Failure> {
         "Newmark, 0 to 10 000 rpm in 5 s".into(),
     ));
     eprintln!("bench: runup_340dof_5s_1e5steps {t:.4} s");
+
+    {
+        use whirl_solver::analysis::harmonic::{Direction, HarmonicOptions, harmonic_balance};
+        let (_, zuji) = load_str(
+            include_str!("../../assets/models/zu_ji_cubic.toml"),
+            "zu_ji_cubic.toml",
+        )
+        .map_err(|e| solver(e.to_string()))?;
+        let zsys = System::assemble(&zuji);
+        let zspeeds: Vec<f64> = (0..241).map(|i| 60.0 + i as f64).collect();
+        let t = time_median(runs.min(3), || {
+            for direction in [Direction::Up, Direction::Down] {
+                let opts = HarmonicOptions {
+                    harmonics: 5,
+                    direction,
+                    ..HarmonicOptions::default()
+                };
+                harmonic_balance(&zuji, &zsys, &zspeeds, &opts).map_err(solver)?;
+            }
+            Ok(())
+        })?;
+        cases.push((
+            "harmonic_zuji_5h_241_updown".into(),
+            t,
+            2.0,
+            "cubic bearings, 5 harmonics, both directions".into(),
+        ));
+        eprintln!("bench: harmonic_zuji_5h_241_updown {t:.4} s");
+    }
 
     let (model, system) = build(&bench::rotor_in_casing(2000))?;
     let opts = analysis::CampbellOptions {

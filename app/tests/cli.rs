@@ -678,3 +678,50 @@ fn transient_argument_errors() {
         assert!(!stderr(&o).contains("panicked"));
     }
 }
+
+#[test]
+fn harmonic_json_contract_and_errors() {
+    let v = json(&[
+        "harmonic",
+        "assets/models/zu_ji_cubic.toml",
+        "--speeds",
+        "60:300rad/s:121",
+        "--harmonics",
+        "3",
+        "--sweep",
+        "down",
+        "--probe",
+        "disk:x",
+        "--json",
+    ]);
+    assert_eq!(v["sweep"], "down");
+    assert_eq!(v["speeds_rad_s"].as_array().unwrap().len(), 121);
+    assert!(v["failed_at_rad_s"].is_null());
+    let amp = v["probes"][0]["amplitude_m"].as_array().unwrap();
+    assert_eq!(amp.len(), 121);
+    // The down sweep jumps up onto the other branch (validation README: a jump whose position
+    // differs between run-up and run-down).
+    assert!(!v["jumps"].as_array().unwrap().is_empty(), "{}", v["jumps"]);
+    let both = json(&[
+        "harmonic",
+        "assets/models/zu_ji_cubic.toml",
+        "--speeds",
+        "60:300rad/s:61",
+        "--sweep",
+        "both",
+        "--json",
+    ]);
+    assert_eq!(both["sweeps"].as_array().unwrap().len(), 2);
+    for (args, needle) in [
+        (vec!["--sweep", "sideways"], "--sweep 'sideways'"),
+        (vec!["--harmonics", "0"], "--harmonics"),
+        (vec!["--harmonics", "99"], "at most 50"),
+        (vec!["--probe", "nowhere:x"], "--probe"),
+    ] {
+        let mut all = vec!["harmonic", "assets/models/zu_ji_cubic.toml"];
+        all.extend(args.iter());
+        let o = whirl(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{all:?}: {}", stderr(&o));
+    }
+}

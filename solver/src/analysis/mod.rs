@@ -2,6 +2,7 @@
 
 pub mod campbell;
 pub mod critical;
+pub mod harmonic;
 pub mod modes;
 pub mod response;
 pub mod statics;

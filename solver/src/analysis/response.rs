@@ -117,7 +117,11 @@ pub struct ResponseOptions {
 
 /// Force amplitudes of the model's unbalances, grouped by rotor: (rotor speed Ω_j, force on
 /// every full DOF).
-fn unbalance_forces(model: &FeModel, system: &System, omega_ref: f64) -> Vec<(f64, Vec<c64>)> {
+pub(crate) fn unbalance_forces_at(
+    model: &FeModel,
+    system: &System,
+    omega_ref: f64,
+) -> Vec<(f64, Vec<c64>)> {
     let mut out: Vec<(f64, Vec<c64>)> = Vec::new();
     for (j, rotor) in model.rotors.iter().enumerate() {
         let w = system.rotor_speed(j, omega_ref);
@@ -142,7 +146,7 @@ fn unbalance_forces(model: &FeModel, system: &System, omega_ref: f64) -> Vec<(f6
 }
 
 /// Restricts a full-DOF load to the free DOFs (the transpose of the DOF expansion).
-fn restrict_load(system: &System, f: &[c64]) -> Vec<c64> {
+pub(crate) fn restrict(system: &System, f: &[c64]) -> Vec<c64> {
     let mut out = vec![c64::new(0.0, 0.0); system.dofs.n()];
     for (i, combo) in system.dofs.combos.iter().enumerate() {
         if f[i] == c64::new(0.0, 0.0) {
@@ -231,7 +235,7 @@ impl Solver {
         match self {
             Solver::Direct(terms) => {
                 let n = system.dofs.n();
-                let (parts, clamped) = terms.weights(system, omega_ref, omega);
+                let (parts, clamped) = terms.weights_at(system, omega_ref, omega);
                 let refs: Vec<(&Sparse, c64)> =
                     parts.iter().map(|&(i, w)| (&terms.pieces[i], w)).collect();
                 let lu = terms.pattern.factor(&refs).map_err(singular)?;
@@ -398,7 +402,7 @@ impl Terms {
     }
 
     /// The weight of every piece at (Ω_ref, ω), and the bearings read outside their tables.
-    fn weights(
+    pub(crate) fn weights_at(
         &self,
         system: &System,
         omega_ref: f64,
@@ -510,9 +514,9 @@ pub fn unbalance_response(
         ));
     }
     // Unit-speed load shapes for the static correction of the modal basis.
-    let unit: Vec<Vec<c64>> = unbalance_forces(model, system, 1.0)
+    let unit: Vec<Vec<c64>> = unbalance_forces_at(model, system, 1.0)
         .iter()
-        .map(|(_, f)| restrict_load(system, f))
+        .map(|(_, f)| restrict(system, f))
         .collect();
     let solver = Solver::new(model, system, opts.method, &unit)?;
     // Speeds are independent: contiguous chunks on every core, each with its own factorisation
@@ -531,10 +535,10 @@ pub fn unbalance_response(
                     let mut clamped: Vec<String> = Vec::new();
                     for &s in part {
                         let mut hs: Vec<Harmonic> = Vec::new();
-                        for (w, f) in unbalance_forces(model, system, s) {
+                        for (w, f) in unbalance_forces_at(model, system, s) {
                             let omega = w.abs();
                             let (x, cl) =
-                                solver.solve(system, s, omega, &[restrict_load(system, &f)])?;
+                                solver.solve(system, s, omega, &[restrict(system, &f)])?;
                             for c in cl {
                                 if !clamped.contains(&c) {
                                     clamped.push(c);
@@ -592,7 +596,7 @@ pub fn frf(
 ) -> Result<Response, SolveError> {
     let mut f = vec![c64::new(0.0, 0.0); system.dofs.n_full];
     f[input.node * 6 + input.dir] = c64::new(1.0, 0.0);
-    let load = restrict_load(system, &f);
+    let load = restrict(system, &f);
     if load.iter().all(|z| z.norm() == 0.0) {
         return Err(SolveError::Unsupported(format!(
             "the input DOF {}:{} is fixed",

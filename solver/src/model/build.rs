@@ -201,6 +201,9 @@ pub struct Bearing {
     pub speeds: Vec<f64>,
     /// One row per speed (a single row when constant).
     pub rows: Vec<BearingCoefs>,
+    /// Cubic stiffness in the rotor's a and b directions, N/m³, when the file gives one (the
+    /// bearing is then a nonlinear element, even with zero values).
+    pub cubic: Option<[f64; 2]>,
 }
 
 impl Bearing {
@@ -1061,6 +1064,14 @@ impl Builder {
                 }
             }
         }
+        let mut cubic = None;
+        if let Some(c) = b.cubic {
+            let mut v = [0.0; 2];
+            for (k, x) in c.iter().enumerate() {
+                v[k] = finite(&p.key("cubic").index(k), *x)?;
+            }
+            cubic = Some(v);
+        }
         Ok(Bearing {
             name: b.name.clone(),
             node,
@@ -1068,6 +1079,7 @@ impl Builder {
             rotor,
             speeds: b.speeds.clone(),
             rows,
+            cubic,
         })
     }
 

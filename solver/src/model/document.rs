@@ -361,6 +361,11 @@ pub struct BearingSpec {
     /// Torsional stiffness, N·m/rad.
     #[serde(default)]
     pub ktors: Coef,
+    /// Hardening (positive) or softening cubic stiffness in a and b, N/m³: a force k₃·d³ on
+    /// top of the linear one. Nonlinear: used by the harmonic-balance and transient analyses;
+    /// modes, Campbell and critical speeds see the linear bearing only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cubic: Option<[f64; 2]>,
 }
 
 /// The stator.
