@@ -46,6 +46,12 @@ pub enum View {
     Polar,
     /// Unbalance orbits of every rotor node at the selected speed.
     Orbit,
+    /// Run-up waterfall.
+    Waterfall,
+    /// Run-up time history.
+    History,
+    /// Harmonic-balance sweeps up and down.
+    Harmonic,
     /// The whole window.
     App,
 }
@@ -62,6 +68,9 @@ impl View {
             "bode" => View::Bode,
             "polar" => View::Polar,
             "orbit" => View::Orbit,
+            "waterfall" => View::Waterfall,
+            "history" => View::History,
+            "harmonic" => View::Harmonic,
             "app" => View::App,
             _ => return None,
         })
@@ -143,6 +152,9 @@ pub struct WhirlApp {
     pub sweep: Option<Arc<Sweep>>,
     /// The last modes at the selected speed.
     pub modes: Option<Arc<ModesAt>>,
+    /// The last run-up and harmonic balance.
+    pub extras: Option<Arc<crate::worker::Extras>>,
+    extras_id: u64,
     /// The error of the last build.
     pub model_error: Option<ModelError>,
     /// The error of the last solve.
@@ -226,6 +238,8 @@ impl WhirlApp {
             modes_id: 0,
             sweep: None,
             modes: None,
+            extras: None,
+            extras_id: 0,
             model_error: None,
             solve_error: None,
             selection: None,
@@ -281,6 +295,13 @@ impl WhirlApp {
             delay: self.solve_delay,
         });
         self.request_modes();
+        self.next_id += 1;
+        self.extras_id = self.next_id;
+        self.worker.submit(Job::Extras {
+            id: self.extras_id,
+            doc: Box::new(self.doc.clone()),
+            settings: self.settings.clone(),
+        });
     }
 
     fn request_modes(&mut self) {
@@ -331,6 +352,9 @@ impl WhirlApp {
                     self.mode_picked = false;
                 }
                 self.sweep = Some(Arc::new(*s));
+            }
+            Reply::Extras(e) if e.id == self.extras_id => {
+                self.extras = Some(Arc::new(*e));
             }
             Reply::Modes(m) if m.id == self.modes_id => {
                 self.modes = Some(Arc::new(*m));
@@ -1482,6 +1506,19 @@ impl WhirlApp {
         }
     }
 
+    /// Run-up waterfall, time history and harmonic balance.
+    pub fn view_extras(&mut self, ui: &mut Ui, view: View) {
+        let Some(ex) = self.extras.clone() else {
+            ui.label("Solving the run-up…");
+            return;
+        };
+        match view {
+            View::Waterfall => plots::waterfall(ui, &ex, self.unit),
+            View::History => plots::history(ui, &ex, self.unit),
+            _ => plots::harmonic(ui, &ex, self.unit),
+        }
+    }
+
     /// The NC2O matrix of the selected step, with a step slider.
     pub fn view_nc2o(&mut self, ui: &mut Ui) {
         let Some(s) = self.sweep.clone() else {
@@ -1567,6 +1604,7 @@ impl WhirlApp {
                     View::Stability => self.view_stability(ui),
                     View::Table => self.view_table(ui),
                     View::Bode | View::Polar | View::Orbit => self.view_response(ui, view),
+                    View::Waterfall | View::History | View::Harmonic => self.view_extras(ui, view),
                     View::App => {}
                 });
             }

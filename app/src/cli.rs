@@ -237,8 +237,8 @@ struct FrfArgs {
 struct RenderArgs {
     /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
     model: Option<PathBuf>,
-    /// What to draw: mode, campbell, nc2o, stability, table, bode, polar, orbit or app (the
-    /// whole window).
+    /// What to draw: mode, campbell, nc2o, stability, table, bode, polar, orbit, waterfall,
+    /// history, harmonic or app (the whole window).
     #[arg(long, default_value = "app")]
     view: String,
     /// Speed of the mode shown, with a unit (default: 0 rpm, or the Campbell's first speed).
@@ -938,7 +938,7 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
     let mut req = crate::render::Request::new(doc);
     req.view = crate::app::View::parse(&a.view).ok_or_else(|| {
         user(format!(
-            "error: --view '{}': expected mode, campbell, nc2o, stability, table, bode, polar, orbit or app",
+            "error: --view '{}': expected mode, campbell, nc2o, stability, table, bode, polar, orbit, waterfall, history, harmonic or app",
             a.view
         ))
     })?;

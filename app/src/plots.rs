@@ -924,3 +924,199 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
         );
     }
 }
+
+/// The run-up waterfall: the spectrum of the probe in windows along the run-up, as a heat map
+/// of speed against frequency, with the 1X and 2X lines.
+pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let Some((speeds, freqs, amps)) = &ex.waterfall else {
+        no_unbalance(ui, rect);
+        return;
+    };
+    if speeds.len() < 2 || freqs.is_empty() {
+        return;
+    }
+    let fu = if unit == SpeedUnit::Rpm {
+        "cpm"
+    } else {
+        unit_label(unit)
+    };
+    let ax = Axes {
+        rect: plot_area(rect),
+        x: (
+            unit.from_rad_s(speeds[0]),
+            unit.from_rad_s(*speeds.last().expect("two")),
+        ),
+        y: (0.0, unit.from_rad_s(*freqs.last().expect("one"))),
+    };
+    let name = ex.probe.map_or(String::new(), |p| {
+        format!("{}:{}", ex.model.nodes[p.node].name, p.dir_name())
+    });
+    ax.frame(
+        ui,
+        &format!("Run-up waterfall at {name}"),
+        &format!("Speed ({})", unit_label(unit)),
+        &format!("Frequency ({fu})"),
+    );
+    let p = ui.painter_at(ax.rect);
+    let amax = amps
+        .iter()
+        .flatten()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let (dx, dy) = (
+        ax.rect.width() / speeds.len() as f32,
+        ax.rect.height() / freqs.len() as f32,
+    );
+    for (i, row) in amps.iter().enumerate() {
+        for (j, a) in row.iter().enumerate() {
+            let x0 = ax.rect.left() + i as f32 * dx;
+            let y0 = ax.rect.bottom() - (j + 1) as f32 * dy;
+            let r = Rect::from_min_size(pos2(x0, y0), vec2(dx + 0.5, dy + 0.5));
+            // Square root: the weaker harmonics stay visible.
+            p.rect_filled(r, 0.0, heat((a / amax).sqrt()));
+        }
+    }
+    for n in [1.0, 2.0] {
+        p.line_segment(
+            [
+                ax.to_screen(ax.x.0, n * ax.x.0),
+                ax.to_screen(ax.x.1, n * ax.x.1),
+            ],
+            Stroke::new(1.0, Color32::from_rgb(230, 120, 0)),
+        );
+    }
+    if let Some(h) = response.hover_pos()
+        && ax.rect.contains(h)
+    {
+        let i = (((h.x - ax.rect.left()) / dx) as usize).min(speeds.len() - 1);
+        let j = (((ax.rect.bottom() - h.y) / dy) as usize).min(freqs.len() - 1);
+        response.on_hover_text_at_pointer(format!(
+            "{:.0} {} · {:.1} {fu}: {:.3} µm",
+            unit.from_rad_s(speeds[i]),
+            unit_label(unit),
+            unit.from_rad_s(freqs[j]),
+            amps[i][j] * 1e6
+        ));
+    }
+}
+
+/// The run-up time history of the probe, with the speed on the right-hand scale.
+pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
+    let (rect, _) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    if ex.t.len() < 2 {
+        no_unbalance(ui, rect);
+        return;
+    }
+    let amax = ex
+        .history
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-30)
+        * 1e6;
+    let ax = Axes {
+        rect: plot_area(rect),
+        x: (0.0, *ex.t.last().expect("two")),
+        y: (-1.1 * amax, 1.1 * amax),
+    };
+    let name = ex.probe.map_or(String::new(), |p| {
+        format!("{}:{}", ex.model.nodes[p.node].name, p.dir_name())
+    });
+    ax.frame(
+        ui,
+        &format!("Run-up at {name}"),
+        "time (s)",
+        "displacement (µm)",
+    );
+    let p = ui.painter_at(ax.rect);
+    // At most one point per pixel column: min and max of each column.
+    let cols = ax.rect.width().max(1.0) as usize;
+    let per = ex.t.len().div_ceil(cols).max(1);
+    let blue = palette::egui(palette::FORWARD);
+    for chunk in ex.t.chunks(per).zip(ex.history.chunks(per)) {
+        let (ts, xs) = chunk;
+        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min) * 1e6;
+        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max) * 1e6;
+        let t = ts[0];
+        p.line_segment(
+            [ax.to_screen(t, lo), ax.to_screen(t, hi)],
+            Stroke::new(1.0, blue),
+        );
+    }
+    let smax = ex
+        .speed
+        .iter()
+        .fold(0.0f64, |m, s| m.max(s.abs()))
+        .max(1e-9);
+    let pts: Vec<Pos2> =
+        ex.t.iter()
+            .zip(&ex.speed)
+            .step_by(per)
+            .map(|(t, s)| ax.to_screen(*t, -1.1 * amax + 2.2 * amax * s / smax))
+            .collect();
+    p.add(Shape::line(
+        pts,
+        Stroke::new(1.5, Color32::from_rgb(230, 120, 0)),
+    ));
+    p.text(
+        ax.rect.right_top() + vec2(-4.0, 4.0),
+        Align2::RIGHT_TOP,
+        format!(
+            "speed (orange), top {:.0} {}",
+            unit.from_rad_s(smax),
+            unit_label(unit)
+        ),
+        FontId::proportional(11.0),
+        Color32::from_rgb(200, 100, 0),
+    );
+}
+
+/// Harmonic-balance sweeps up and down: the largest excursion of the probe over a period.
+pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
+    let (rect, _) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let Some([(su, au), (sd, ad)]) = &ex.harmonic else {
+        ui.painter().text(
+            rect.center(),
+            Align2::CENTER_CENTER,
+            "No cubic bearing springs (bearing field `cubic`): the response is linear.",
+            FontId::proportional(13.0),
+            Color32::from_gray(60),
+        );
+        return;
+    };
+    let x0 = su.first().or(sd.first()).copied().unwrap_or(0.0);
+    let x1 = su
+        .last()
+        .or(sd.last())
+        .copied()
+        .unwrap_or(1.0)
+        .max(x0 + 1e-9);
+    let amax = au.iter().chain(ad).copied().fold(0.0, f64::max).max(1e-30) * 1e6;
+    let ax = Axes {
+        rect: plot_area(rect),
+        x: (unit.from_rad_s(x0), unit.from_rad_s(x1)),
+        y: (0.0, 1.1 * amax),
+    };
+    let name = ex.probe.map_or(String::new(), |p| {
+        format!("{}:{}", ex.model.nodes[p.node].name, p.dir_name())
+    });
+    ax.frame(
+        ui,
+        &format!("Harmonic balance at {name}: up (blue), down (orange)"),
+        &format!("Speed ({})", unit_label(unit)),
+        "amplitude (µm)",
+    );
+    let p = ui.painter_at(ax.rect);
+    for (s, a, c, w) in [
+        (su, au, palette::egui(palette::FORWARD), 3.0),
+        (sd, ad, palette::egui(palette::BACKWARD), 1.8),
+    ] {
+        let pts: Vec<Pos2> = s
+            .iter()
+            .zip(a)
+            .map(|(s, a)| ax.to_screen(unit.from_rad_s(*s), a * 1e6))
+            .collect();
+        p.add(Shape::line(pts, Stroke::new(w, c)));
+    }
+}

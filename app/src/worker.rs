@@ -57,6 +57,15 @@ pub enum Job {
         /// Sleep this long before solving (tests and demos of a slow solve).
         delay: Duration,
     },
+    /// Run-up and harmonic balance (solved last: they take longest and nothing waits on them).
+    Extras {
+        /// Job number.
+        id: u64,
+        /// The model as edited.
+        doc: Box<Document>,
+        /// What to compute.
+        settings: Settings,
+    },
     /// The complex modes (with shapes) at one speed, for the 3D view and the mode table.
     Modes {
         /// Job number.
@@ -69,6 +78,31 @@ pub enum Job {
         count: usize,
     },
 }
+
+/// Time-domain and nonlinear results: a run-up through the speed range (with its waterfall)
+/// and, for cubic bearings, harmonic-balance sweeps up and down.
+#[derive(Debug, Clone)]
+pub struct Extras {
+    /// The job it answers.
+    pub id: u64,
+    /// The model.
+    pub model: Arc<FeModel>,
+    /// The probe (first unbalance node, x).
+    pub probe: Option<Probe>,
+    /// Run-up: times, s.
+    pub t: Vec<f64>,
+    /// Run-up: speeds, rad/s.
+    pub speed: Vec<f64>,
+    /// Run-up: probe displacement, m.
+    pub history: Vec<f64>,
+    /// Waterfall: window centre speeds (rad/s), frequencies (rad/s), amplitude [window][freq].
+    pub waterfall: Option<Waterfall>,
+    /// Harmonic balance up and down: (speeds, amplitude) each.
+    pub harmonic: Option<[(Vec<f64>, Vec<f64>); 2]>,
+}
+
+/// Window centre speeds (rad/s), frequencies (rad/s), amplitude per window and frequency (m).
+pub type Waterfall = (Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
 
 /// A finished sweep.
 #[derive(Debug, Clone)]
@@ -113,6 +147,8 @@ pub enum Reply {
     Sweep(Box<Sweep>),
     /// Modes at a speed.
     Modes(Box<ModesAt>),
+    /// Run-up and harmonic balance.
+    Extras(Box<Extras>),
     /// The model does not build: the field at fault.
     Invalid {
         /// The job.
@@ -261,13 +297,14 @@ fn serve(
         // as superseded so that the UI's count of pending jobs stays right.
         let last_sweep = queue.iter().rposition(|j| matches!(j, Job::Sweep { .. }));
         let last_modes = queue.iter().rposition(|j| matches!(j, Job::Modes { .. }));
+        let last_extras = queue.iter().rposition(|j| matches!(j, Job::Extras { .. }));
         let mut keep = Vec::new();
         for (i, j) in queue.drain(..).enumerate() {
-            if Some(i) == last_sweep || Some(i) == last_modes {
+            if Some(i) == last_sweep || Some(i) == last_modes || Some(i) == last_extras {
                 keep.push(j);
             } else {
                 let id = match &j {
-                    Job::Sweep { id, .. } | Job::Modes { id, .. } => *id,
+                    Job::Sweep { id, .. } | Job::Modes { id, .. } | Job::Extras { id, .. } => *id,
                 };
                 let _ = out.send(Reply::Failed {
                     id,
@@ -275,8 +312,12 @@ fn serve(
                 });
             }
         }
-        // Modes first: they are quick and the 3D view waits on them.
-        keep.sort_by_key(|j| matches!(j, Job::Sweep { .. }));
+        // Modes first: they are quick and the 3D view waits on them; extras last.
+        keep.sort_by_key(|j| match j {
+            Job::Modes { .. } => 0,
+            Job::Sweep { .. } => 1,
+            Job::Extras { .. } => 2,
+        });
         let job = keep.remove(0);
         queue = keep;
         let reply = match job {
@@ -305,6 +346,7 @@ fn serve(
                 speed,
                 count,
             } => modes_at(id, &doc, speed, count),
+            Job::Extras { id, doc, settings } => extras(id, &doc, &settings),
         };
         if out.send(reply).is_err() {
             return;
@@ -415,4 +457,128 @@ pub fn modes_at(id: u64, doc: &Document, speed: f64, count: usize) -> Reply {
             message: e.to_string(),
         },
     }
+}
+
+/// The largest model the app runs the run-up and harmonic balance for on every edit.
+pub const EXTRAS_MAX_DOFS: usize = 400;
+
+/// Run-up through the sweep's range (its waterfall) and harmonic balance for cubic bearings.
+pub fn extras(id: u64, doc: &Document, settings: &Settings) -> Reply {
+    use whirl_solver::analysis::harmonic::{
+        Direction, HarmonicOptions, harmonic_balance, peak_over_period,
+    };
+    use whirl_solver::analysis::transient::{SpeedProfile, TransientOptions, transient};
+    let model = match build(id, doc) {
+        Ok(m) => m,
+        Err(r) => return r,
+    };
+    let system = System::assemble(&model);
+    let probe = model.unbalances.first().map(|u| Probe {
+        node: u.node,
+        dir: 0,
+    });
+    let mut out = Extras {
+        id,
+        model: model.clone(),
+        probe,
+        t: Vec::new(),
+        speed: Vec::new(),
+        history: Vec::new(),
+        waterfall: None,
+        harmonic: None,
+    };
+    let (Some(p), true) = (probe, system.dofs.n() <= EXTRAS_MAX_DOFS) else {
+        return Reply::Extras(Box::new(out));
+    };
+    let top = settings.speeds.last().copied().unwrap_or(0.0).abs();
+    if top > 0.0 {
+        // 200 revolutions of the top speed for the run-up, 30 steps per top-speed period.
+        let duration = 200.0 * std::f64::consts::TAU / top;
+        let dt = std::f64::consts::TAU / top / 30.0;
+        let profile = SpeedProfile::ramp(0.0, top, duration);
+        let opts = TransientOptions {
+            dt,
+            ..TransientOptions::default()
+        };
+        if let Ok(r) = transient(&model, &system, &profile, &opts) {
+            let h = r.history(p.node * 6 + p.dir);
+            out.waterfall = Some(waterfall(&r.t, &r.speed, &h, 3.0 * top));
+            out.t = r.t;
+            out.speed = r.speed;
+            out.history = h;
+        }
+    }
+    if model.bearings.iter().any(|b| b.cubic.is_some()) {
+        let speeds = &settings.speeds;
+        let run = |direction| {
+            let opts = HarmonicOptions {
+                harmonics: 3,
+                direction,
+                ..HarmonicOptions::default()
+            };
+            harmonic_balance(&model, &system, speeds, &opts)
+                .ok()
+                .map(|r| {
+                    let mut pts: Vec<(f64, f64)> = r
+                        .response
+                        .axis
+                        .iter()
+                        .zip(&r.response.harmonics)
+                        .map(|(w, hs)| (*w, peak_over_period(hs, p.node * 6 + p.dir)))
+                        .collect();
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    pts.into_iter().unzip::<f64, f64, Vec<f64>, Vec<f64>>()
+                })
+        };
+        if let (Some(up), Some(down)) = (run(Direction::Up), run(Direction::Down)) {
+            out.harmonic = Some([up, down]);
+        }
+    }
+    Reply::Extras(Box::new(out))
+}
+
+/// Spectra of a run-up history in 48 windows (Hann, half overlap): (window speeds, frequencies,
+/// amplitude per window and frequency).
+pub fn waterfall(
+    t: &[f64],
+    speed: &[f64],
+    x: &[f64],
+    f_max: f64,
+) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    const WINDOWS: usize = 48;
+    const FREQS: usize = 120;
+    let n = x.len().min(t.len());
+    let len = (2 * n / (WINDOWS + 1)).max(8);
+    let freqs: Vec<f64> = (1..=FREQS)
+        .map(|k| f_max * k as f64 / FREQS as f64)
+        .collect();
+    let mut speeds = Vec::new();
+    let mut amps = Vec::new();
+    for w in 0..WINDOWS {
+        let start = w * len / 2;
+        if start + len > n {
+            break;
+        }
+        let seg = start..start + len;
+        speeds.push(speed[start + len / 2]);
+        let norm: f64 = (0..len)
+            .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (len - 1) as f64).cos())
+            .sum();
+        let row: Vec<f64> = freqs
+            .iter()
+            .map(|&f| {
+                let (mut re, mut im) = (0.0, 0.0);
+                for (i, k) in seg.clone().enumerate() {
+                    let hann =
+                        0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (len - 1) as f64).cos();
+                    let ph = f * t[k];
+                    re += hann * x[k] * ph.cos();
+                    im -= hann * x[k] * ph.sin();
+                }
+                2.0 * (re * re + im * im).sqrt() / norm
+            })
+            .collect();
+        amps.push(row);
+    }
+    (speeds, freqs, amps)
 }

@@ -541,3 +541,45 @@ fn the_bode_peak_is_drawn_at_the_computed_peak_speed() {
         peak.speed
     );
 }
+
+#[test]
+fn the_run_up_waterfall_peaks_on_the_1x_line_near_the_critical_speed() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/models/friswell_5_9_5_unbalance.toml");
+    let text = std::fs::read_to_string(&path).expect("model");
+    let doc = whirl_solver::model::parse_document(&text, "friswell_5_9_5_unbalance.toml")
+        .expect("parses");
+    let top = SpeedUnit::Rpm.to_rad_s(3000.0);
+    let settings = whirl::worker::Settings {
+        speeds: (0..=50).map(|i| top * i as f64 / 50.0).collect(),
+        ..Default::default()
+    };
+    let whirl::worker::Reply::Extras(ex) = whirl::worker::extras(1, &doc, &settings) else {
+        panic!("extras");
+    };
+    let (speeds, freqs, amps) = ex.waterfall.as_ref().expect("a waterfall");
+    let mut best = (0.0, 0, 0);
+    for (i, row) in amps.iter().enumerate() {
+        for (j, a) in row.iter().enumerate() {
+            if *a > best.0 {
+                best = (*a, i, j);
+            }
+        }
+    }
+    let (_, i, j) = best;
+    let bin = freqs[1] - freqs[0];
+    // On the 1X line...
+    assert!(
+        (freqs[j] - speeds[i]).abs() <= 2.0 * bin,
+        "{} vs {} rad/s",
+        freqs[j],
+        speeds[i]
+    );
+    // ...near the first forward critical speed of 5.9.5 (ω_d 87.3–88.4 rad/s in the validation
+    // table), a little after it: this run-up is fast (200 revolutions), which delays the peak.
+    assert!(
+        (85.0..110.0).contains(&speeds[i]),
+        "peak at {} rad/s",
+        speeds[i]
+    );
+}
