@@ -168,9 +168,13 @@ pub enum Reply {
 /// The UI's handle on the solver thread.
 pub struct Worker {
     tx: Option<Sender<Job>>,
+    /// The run-up and harmonic balance go to a second thread, so that a long one never holds
+    /// up the next sweep while a bearing is being dragged.
+    tx_slow: Option<Sender<Job>>,
     rx: Receiver<Reply>,
     control: Arc<std::sync::Mutex<SweepControl>>,
     thread: Option<JoinHandle<()>>,
+    slow_thread: Option<JoinHandle<()>>,
     busy_since: Option<Instant>,
     pending: usize,
     repaint: Arc<dyn Fn() + Send + Sync>,
@@ -184,15 +188,27 @@ impl Worker {
         let control = Arc::new(std::sync::Mutex::new(SweepControl::default()));
         let shared = control.clone();
         let wake = repaint.clone();
+        let (tx_slow, slow_jobs) = channel::<Job>();
+        let out_slow = out.clone();
+        let wake_slow = repaint.clone();
         let thread = std::thread::Builder::new()
             .name("whirl-solver".into())
             .spawn(move || serve(&jobs, &out, &shared, &*wake))
             .ok();
+        let slow_thread = std::thread::Builder::new()
+            .name("whirl-solver-extras".into())
+            .spawn(move || {
+                let unused = std::sync::Mutex::new(SweepControl::default());
+                serve(&slow_jobs, &out_slow, &unused, &*wake_slow)
+            })
+            .ok();
         Self {
             tx: Some(tx),
+            tx_slow: Some(tx_slow),
             rx,
             control,
             thread,
+            slow_thread,
             busy_since: None,
             pending: 0,
             repaint,
@@ -206,7 +222,12 @@ impl Worker {
         {
             c.cancel();
         }
-        if let Some(tx) = &self.tx
+        let tx = if matches!(job, Job::Extras { .. }) {
+            &self.tx_slow
+        } else {
+            &self.tx
+        };
+        if let Some(tx) = tx
             && tx.send(job).is_ok()
         {
             self.pending += 1;
@@ -269,7 +290,11 @@ impl Drop for Worker {
     fn drop(&mut self) {
         self.cancel();
         self.tx = None;
-        if let Some(t) = self.thread.take() {
+        self.tx_slow = None;
+        for t in [self.thread.take(), self.slow_thread.take()]
+            .into_iter()
+            .flatten()
+        {
             let _ = t.join();
         }
     }
