@@ -139,6 +139,13 @@ struct UnbalanceArgs {
     /// Operating speed range MIN:MAX with a unit (e.g. 3000:3600rpm), for separation margins.
     #[arg(long)]
     operating: Option<String>,
+    #[command(flatten)]
+    out: ResponseArgs,
+}
+
+/// The solver and output arguments `whirl unbalance` and `whirl frf` share.
+#[derive(clap::Args)]
+struct ResponseArgs {
     /// Solver: direct (the full dynamic stiffness) or modal (a reduced basis).
     #[arg(long, default_value = "direct")]
     method: String,
@@ -148,7 +155,7 @@ struct UnbalanceArgs {
     /// Print one JSON object.
     #[arg(long, conflicts_with = "csv")]
     json: bool,
-    /// Write speed, amplitude and phase of every probe to a CSV file.
+    /// Write the swept variable, amplitude and phase of every probe to a CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
 }
@@ -218,18 +225,8 @@ struct FrfArgs {
     /// Response DOF NODE:x|y|z (repeatable).
     #[arg(long, required = true)]
     output: Vec<String>,
-    /// Solver: direct or modal.
-    #[arg(long, default_value = "direct")]
-    method: String,
-    /// Modes in the modal basis.
-    #[arg(long, default_value = "20")]
-    modes: String,
-    /// Print one JSON object.
-    #[arg(long, conflicts_with = "csv")]
-    json: bool,
-    /// Write frequency, amplitude and phase to a CSV file.
-    #[arg(long)]
-    csv: Option<PathBuf>,
+    #[command(flatten)]
+    out: ResponseArgs,
 }
 
 /// Arguments of `whirl render`.
@@ -490,7 +487,7 @@ fn response_output(
 fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
     let (model, system) = load(Some(&a.model))?;
     let speeds = parse_speed_range(&a.speeds).map_err(|e| user(format!("error: --speeds: {e}")))?;
-    let opts = parse_response_method(&a.method, &a.modes)?;
+    let opts = parse_response_method(&a.out.method, &a.out.modes)?;
     let mut probes = Vec::new();
     for p in &a.probe {
         probes.push(parse_probe(&model, "--probe", p)?);
@@ -533,8 +530,8 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
         &probes,
         operating,
         "speeds_rad_s",
-        a.json,
-        a.csv.as_deref(),
+        a.out.json,
+        a.out.csv.as_deref(),
     )
 }
 
@@ -542,7 +539,7 @@ fn frf(a: &FrfArgs) -> Result<String, Failure> {
     let (model, system) = load(Some(&a.model))?;
     let speed = parse_speed(&a.speed).map_err(|e| user(format!("error: --speed: {e}")))?;
     let freqs = parse_speed_range(&a.freqs).map_err(|e| user(format!("error: --freqs: {e}")))?;
-    let opts = parse_response_method(&a.method, &a.modes)?;
+    let opts = parse_response_method(&a.out.method, &a.out.modes)?;
     let input = parse_probe(&model, "--input", &a.input)?;
     let mut outputs = Vec::new();
     for p in &a.output {
@@ -559,8 +556,8 @@ fn frf(a: &FrfArgs) -> Result<String, Failure> {
         &outputs,
         None,
         "freqs_rad_s",
-        a.json,
-        a.csv.as_deref(),
+        a.out.json,
+        a.out.csv.as_deref(),
     )
 }
 
