@@ -12,9 +12,9 @@ use whirl_solver::analysis::Mode;
 use whirl_solver::model::{Document, ModelError, load_str, parse_document};
 use whirl_solver::units::SpeedUnit;
 
-use crate::editor::{Editor, fmt_num};
+use crate::editor::Editor;
 use crate::gpu::{Camera, SceneCallback};
-use crate::plots::{self, CampbellStyle, unit_label};
+use crate::plots::{self, CampbellStyle, freq_label, unit_label};
 use crate::scene::{self, SceneOptions, palette};
 use crate::worker::{Job, ModesAt, Reply, Settings, Sweep, Worker};
 
@@ -1374,11 +1374,7 @@ impl WhirlApp {
                     self.unit.from_rad_s(self.mode_speed),
                     unit_label(self.unit),
                     self.unit.from_rad_s(m.wd),
-                    if self.unit == SpeedUnit::Rpm {
-                        "cpm"
-                    } else {
-                        unit_label(self.unit)
-                    },
+                    freq_label(self.unit),
                     m.zeta
                 ),
                 egui::FontId::proportional(13.0),
@@ -1421,11 +1417,7 @@ impl WhirlApp {
     }
 
     fn mode_line(&self, i: usize, md: &Mode) -> String {
-        let fu = if self.unit == SpeedUnit::Rpm {
-            "cpm"
-        } else {
-            unit_label(self.unit)
-        };
+        let fu = freq_label(self.unit);
         format!(
             "{i}: {} {:.2} {fu}, ζ {:.4}",
             md.whirl,
@@ -1539,11 +1531,7 @@ impl WhirlApp {
             return;
         };
         let u = self.unit;
-        let fu = if u == SpeedUnit::Rpm {
-            "cpm"
-        } else {
-            unit_label(u)
-        };
+        let fu = freq_label(u);
         ui.label(
             RichText::new(format!(
                 "Modes at {:.0} {}",
@@ -1589,7 +1577,6 @@ impl WhirlApp {
         if let Some(e) = &self.solve_error {
             ui.colored_label(Color32::RED, e);
         }
-        let _ = fmt_num;
     }
 
     /// Draws one view alone (the off-screen renderer), with the same code as the window.

@@ -1062,6 +1062,10 @@ pub const SHIPPED_MODELS: &[(&str, &str)] = &[
         include_str!("../../assets/models/friswell_5_9_5.toml"),
     ),
     (
+        "friswell_5_9_5_unbalance.toml",
+        include_str!("../../assets/models/friswell_5_9_5_unbalance.toml"),
+    ),
+    (
         "friswell_5_9_9.toml",
         include_str!("../../assets/models/friswell_5_9_9.toml"),
     ),

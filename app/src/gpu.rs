@@ -485,7 +485,6 @@ impl CallbackTrait for SceneCallback {
             pass.draw(0..*n, 0..1);
         }
         drop(pass);
-        let _ = &t.resolved;
         Vec::new()
     }
 

@@ -162,6 +162,15 @@ pub fn unit_label(u: SpeedUnit) -> &'static str {
     }
 }
 
+/// Unit label of a frequency shown in unit `u`: cycles per minute where speeds are in rpm.
+pub fn freq_label(u: SpeedUnit) -> &'static str {
+    if u == SpeedUnit::Rpm {
+        "cpm"
+    } else {
+        unit_label(u)
+    }
+}
+
 /// The colour of a whirl label.
 pub fn whirl_color(w: Whirl) -> Color32 {
     match w {
@@ -236,14 +245,7 @@ pub fn campbell(
         ui,
         "Campbell diagram",
         &format!("Speed ({})", unit_label(u)),
-        &format!(
-            "Frequency ({})",
-            if u == SpeedUnit::Rpm {
-                "cpm"
-            } else {
-                unit_label(u)
-            }
-        ),
+        &format!("Frequency ({})", freq_label(u)),
     );
     let clip = p.with_clip_rect(ax.rect);
     if let Some((a, b)) = style.operating {
@@ -344,11 +346,7 @@ pub fn campbell(
             let pt = &sweep.campbell.curves[c].points[i];
             let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
             p.circle_filled(s, 4.0, Color32::BLACK);
-            let fu = if u == SpeedUnit::Rpm {
-                "cpm"
-            } else {
-                unit_label(u)
-            };
+            let fu = freq_label(u);
             response.clone().on_hover_text_at_pointer(format!(
                 "curve {c} · {}\nspeed {:.1} {}\nfrequency {:.2} {fu}\nζ = {:.4}, log dec = {:.4}",
                 pt.whirl,
@@ -936,11 +934,7 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     if speeds.len() < 2 || freqs.is_empty() {
         return;
     }
-    let fu = if unit == SpeedUnit::Rpm {
-        "cpm"
-    } else {
-        unit_label(unit)
-    };
+    let fu = freq_label(unit);
     let ax = Axes {
         rect: plot_area(rect),
         x: (

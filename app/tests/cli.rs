@@ -725,3 +725,24 @@ fn harmonic_json_contract_and_errors() {
         assert!(stderr(&o).contains(needle), "{all:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn the_examples_menu_lists_every_shipped_model() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/models");
+    let mut on_disk: Vec<String> = std::fs::read_dir(dir)
+        .expect("assets/models")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    on_disk.sort();
+    let mut listed: Vec<String> = whirl::cli::SHIPPED_MODELS
+        .iter()
+        .map(|(n, _)| n.to_string())
+        .collect();
+    listed.sort();
+    assert_eq!(listed, on_disk);
+    for (name, text) in whirl::cli::SHIPPED_MODELS {
+        let on_file = std::fs::read_to_string(format!("{dir}/{name}")).expect("model");
+        assert_eq!(*text, on_file, "{name}");
+    }
+}

@@ -130,7 +130,14 @@ fn linear_at(
     };
     for h in 1..=harmonics {
         let wh = h as f64 * omega;
-        let (parts, _) = terms.weights_at(system, omega_ref, wh);
+        let (parts, _) = terms.weights(
+            system,
+            omega_ref,
+            0.0,
+            c64::new(1.0, 0.0),
+            c64::new(0.0, wh),
+            c64::new(-wh * wh, 0.0),
+        );
         let refs: Vec<(&Sparse, c64)> = parts.iter().map(|&(i, w)| (&terms.pieces[i], w)).collect();
         let lu = terms.pattern.factor(&refs)?;
         let mut x = Mat::<c64>::zeros(n, m + 1);

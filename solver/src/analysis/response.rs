@@ -235,7 +235,14 @@ impl Solver {
         match self {
             Solver::Direct(terms) => {
                 let n = system.dofs.n();
-                let (parts, clamped) = terms.weights_at(system, omega_ref, omega);
+                let (parts, clamped) = terms.weights(
+                    system,
+                    omega_ref,
+                    0.0,
+                    c64::new(1.0, 0.0),
+                    c64::new(0.0, omega),
+                    c64::new(-omega * omega, 0.0),
+                );
                 let refs: Vec<(&Sparse, c64)> =
                     parts.iter().map(|&(i, w)| (&terms.pieces[i], w)).collect();
                 let lu = terms.pattern.factor(&refs).map_err(singular)?;
@@ -401,52 +408,56 @@ impl Terms {
         (coefs, clamped)
     }
 
-    /// The weight of every piece at (Ω_ref, ω), and the bearings read outside their tables.
-    pub(crate) fn weights_at(
+    /// The weight of every piece in Z = wk·K̃(Ω, Ω̇) + wc·C̃(Ω) + wm·M at reference speed
+    /// `omega_ref` and acceleration `omega_dot_ref`, and the bearings read outside their tables.
+    /// K̃ carries Ω̇·KT with KT = ½G (see [`super::transient`]). The frequency response uses
+    /// (1, iω, −ω²) at Ω̇ = 0; the transient's effective matrix (1, a₁, a₀).
+    pub(crate) fn weights<T>(
         &self,
         system: &System,
         omega_ref: f64,
-        omega: f64,
-    ) -> (Vec<(usize, c64)>, Vec<String>) {
+        omega_dot_ref: f64,
+        wk: T,
+        wc: T,
+        wm: T,
+    ) -> (Vec<(usize, T)>, Vec<String>)
+    where
+        T: Copy + PartialEq + Default + std::ops::Mul<f64, Output = T>,
+    {
         use crate::assembly::Target;
-        let iw = c64::new(0.0, omega);
-        let mw2 = c64::new(-omega * omega, 0.0);
-        let one = c64::new(1.0, 0.0);
-        let mut coefs: Vec<Option<crate::model::BearingCoefs>> = vec![None; system.bearings.len()];
-        let mut clamped = Vec::new();
-        for (si, st) in system.bearings.iter().enumerate() {
-            let b = &system.bearing_tables[st.bearing];
-            let (c, outside) = b.coefs_at(system.rotor_speed(b.rotor, omega_ref).abs());
-            if outside && !clamped.contains(&b.name) {
-                clamped.push(b.name.clone());
-            }
-            coefs[si] = Some(c);
-        }
-        let mut out = Vec::with_capacity(self.kinds.len());
+        let (coefs, clamped) = Self::bearing_coefs(system, omega_ref);
+        let zero = T::default();
+        let mut out = Vec::with_capacity(self.kinds.len() + system.rotors.len());
         for (i, kind) in self.kinds.iter().enumerate() {
             let w = match *kind {
-                Piece::K => one,
-                Piece::C => iw,
-                Piece::M => mw2,
-                Piece::Gyro(j) => iw * system.rotor_speed(j, omega_ref),
-                Piece::Circ(j) => one * system.rotor_speed(j, omega_ref),
+                Piece::K => wk,
+                Piece::C => wc,
+                Piece::M => wm,
+                // G in the damping, and its ½Ω̇ share (KT = ½G) in the stiffness.
+                Piece::Gyro(j) => {
+                    let accel = system.rotor_speeds[j].0 * omega_dot_ref;
+                    if accel != 0.0 && wk != zero {
+                        out.push((i, wk * (0.5 * accel)));
+                    }
+                    wc * system.rotor_speed(j, omega_ref)
+                }
+                Piece::Circ(j) => wk * system.rotor_speed(j, omega_ref),
                 Piece::Bearing {
                     stamp,
                     coef,
                     target,
                 } => {
-                    let v = coefs[stamp].map_or(0.0, |c| c.0[coef]);
-                    if v == 0.0 {
-                        continue;
-                    }
+                    let v = coefs[stamp].0[coef];
                     match target {
-                        Target::K => one * v,
-                        Target::C => iw * v,
-                        Target::M => mw2 * v,
+                        Target::K => wk * v,
+                        Target::C => wc * v,
+                        Target::M => wm * v,
                     }
                 }
             };
-            out.push((i, w));
+            if w != zero {
+                out.push((i, w));
+            }
         }
         (out, clamped)
     }

@@ -16,8 +16,8 @@ use faer::sparse::linalg::solvers::Lu;
 use faer::{Conj, Mat};
 
 use super::modes::SolveError;
-use super::response::{Piece, Terms};
-use crate::assembly::{Sparse, System, Target};
+use super::response::Terms;
+use crate::assembly::{Sparse, System};
 use crate::model::FeModel;
 
 /// Ω_ref(t): piecewise linear through (time, speed) points, constant beyond the ends.
@@ -150,41 +150,7 @@ fn weights(
     wc: f64,
     wm: f64,
 ) -> Vec<(usize, f64)> {
-    let (coefs, _) = Terms::bearing_coefs(system, w_ref);
-    let rotor_dot = |j: usize| system.rotor_speeds[j].0 * wdot_ref;
-    let mut out = Vec::with_capacity(terms.kinds.len() + system.rotors.len());
-    for (i, kind) in terms.kinds.iter().enumerate() {
-        let w = match *kind {
-            Piece::K => wk,
-            Piece::C => wc,
-            Piece::M => wm,
-            // G in the damping, and its ½Ω̇ share (KT = ½G) in the stiffness.
-            Piece::Gyro(j) => {
-                let w = wc * system.rotor_speed(j, w_ref);
-                if wk != 0.0 && rotor_dot(j) != 0.0 {
-                    out.push((i, 0.5 * wk * rotor_dot(j)));
-                }
-                w
-            }
-            Piece::Circ(j) => wk * system.rotor_speed(j, w_ref),
-            Piece::Bearing {
-                stamp,
-                coef,
-                target,
-            } => {
-                let v = coefs[stamp].0[coef];
-                v * match target {
-                    Target::K => wk,
-                    Target::C => wc,
-                    Target::M => wm,
-                }
-            }
-        };
-        if w != 0.0 {
-            out.push((i, w));
-        }
-    }
-    out
+    terms.weights(system, w_ref, wdot_ref, wk, wc, wm).0
 }
 
 /// Every piece's entries as (row, column, value): a product then costs its nonzeros only (most
@@ -410,22 +376,12 @@ pub fn transient(
         load(model, system, profile, t, &gravity, &mut f);
         // rhs = f + M(a0 q + a2 v + a3 a) + C̃(a1 q + a4 v + a5 a)
         rhs.copy_from_slice(&f);
-        for i in 0..n {
-            tmp[i] = a0 * q[i] + a2 * v[i] + a3 * a[i];
+        for (c, (wc, wm)) in [([a0, a2, a3], (0.0, 1.0)), ([a1, a4, a5], (1.0, 0.0))] {
+            for i in 0..n {
+                tmp[i] = c[0] * q[i] + c[1] * v[i] + c[2] * a[i];
+            }
+            coo.apply(&weights(&terms, system, w, wd, 0.0, wc, wm), &tmp, &mut rhs);
         }
-        coo.apply(
-            &weights(&terms, system, w, wd, 0.0, 0.0, 1.0),
-            &tmp,
-            &mut rhs,
-        );
-        for i in 0..n {
-            tmp[i] = a1 * q[i] + a4 * v[i] + a5 * a[i];
-        }
-        coo.apply(
-            &weights(&terms, system, w, wd, 0.0, 1.0, 0.0),
-            &tmp,
-            &mut rhs,
-        );
         let exact = weights(&terms, system, w, wd, 1.0, a1, a0);
         if frozen
             .as_ref()
