@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use faer::c64;
+use faer::{Mat, c64};
 
 use super::modes::{
     Method, Mode, ModeOptions, SolveError, SparseCache, Whirl, classify, modes_with_matrices,
@@ -290,15 +290,18 @@ pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<
         .zip(&bb_b)
         .map(|(m, bp)| inner(&m.left, bp).norm())
         .collect();
-    a.iter()
-        .enumerate()
-        .map(|(i, mi)| {
-            b.iter()
-                .enumerate()
-                .map(|(j, mj)| {
-                    inner(&mi.left, &ba_b[j]).norm() * inner(&mj.left, &bb_a[i]).norm()
-                        / (da[i] * db[j])
-                })
+    // The cross products ψᵢᴴB φ′ⱼ and ψ′ⱼᴴB′φᵢ for all pairs at once: two complex matrix
+    // products (a tenth of the time of the pairwise loops).
+    let len = a.first().or(b.first()).map_or(0, |m| m.right.len());
+    let cols = |v: &[&Vec<c64>]| Mat::<c64>::from_fn(len, v.len(), |i, j| v[j][i]);
+    let left_a = cols(&a.iter().map(|m| &m.left).collect::<Vec<_>>());
+    let left_b = cols(&b.iter().map(|m| &m.left).collect::<Vec<_>>());
+    let ab = left_a.adjoint() * cols(&ba_b.iter().collect::<Vec<_>>());
+    let ba = left_b.adjoint() * cols(&bb_a.iter().collect::<Vec<_>>());
+    (0..a.len())
+        .map(|i| {
+            (0..b.len())
+                .map(|j| ab[(i, j)].norm() * ba[(j, i)].norm() / (da[i] * db[j]))
                 .collect()
         })
         .collect()

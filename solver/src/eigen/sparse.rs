@@ -48,6 +48,38 @@ impl Default for SparseOptions {
     }
 }
 
+/// The 2-norm of a real vector. The Krylov vectors are well scaled, so the plain sum of squares
+/// (four independent accumulators, which the compiler vectorises) needs none of the overflow
+/// guards of faer's `norm_l2`, which cost 14 % of a Campbell sweep here.
+fn norm2(x: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v * v;
+        }
+    }
+    let tail: f64 = rest.iter().map(|v| v * v).sum();
+    (acc[0] + acc[1] + acc[2] + acc[3] + tail).sqrt()
+}
+
+fn col_norm(c: &Col<f64>) -> f64 {
+    norm2(c.try_as_col_major().expect("contiguous").as_slice())
+}
+
+/// A fixed pseudo-random number in [−1, 1) for index `i` of stream `salt` (SplitMix64): start
+/// vectors that are deterministic and cheap (trigonometric ones cost 7 % of a sweep).
+fn pseudo(i: usize, salt: usize) -> f64 {
+    let mut z = (i as u64)
+        .wrapping_add((salt as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
+        .wrapping_add(0x632b_e59b_d9b4_e019);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
 /// y += s·A x.
 fn spmv(a: &Sparse, x: &[f64], out: &mut [f64], s: f64) {
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
@@ -222,7 +254,7 @@ struct Arnoldi {
 fn orthogonalise(v: &Mat<f64>, nv: usize, w: &mut Col<f64>, coef: &mut Col<f64>) -> f64 {
     if nv > 0 {
         let basis = v.subcols(0, nv);
-        let mut norm = w.norm_l2();
+        let mut norm = col_norm(w);
         // Twice is enough (Kahan–Parlett); the second pass only when the first cancelled much
         // of the vector (the DGKS criterion).
         for _ in 0..2 {
@@ -230,7 +262,7 @@ fn orthogonalise(v: &Mat<f64>, nv: usize, w: &mut Col<f64>, coef: &mut Col<f64>)
             *w -= basis * &h;
             let mut c = coef.subrows_mut(0, nv);
             c += &h;
-            let after = w.norm_l2();
+            let after = col_norm(w);
             if after > 0.7 * norm {
                 return after;
             }
@@ -238,7 +270,7 @@ fn orthogonalise(v: &Mat<f64>, nv: usize, w: &mut Col<f64>, coef: &mut Col<f64>)
         }
         return norm;
     }
-    w.norm_l2()
+    col_norm(w)
 }
 
 impl Arnoldi {
@@ -256,7 +288,7 @@ impl Arnoldi {
                 break;
             }
             let mut w = st.clone();
-            let before = w.norm_l2();
+            let before = col_norm(&w);
             let after = orthogonalise(&a.v, a.nv, &mut w, &mut scratch);
             if after > 1e-8 * before && after > 0.0 {
                 a.v.col_mut(a.nv).copy_from(&w * faer::Scale(1.0 / after));
@@ -283,7 +315,7 @@ impl Arnoldi {
                 let y = w.try_as_col_major_mut().expect("contiguous").as_slice_mut();
                 op.apply(x, y);
             }
-            let before = w.norm_l2();
+            let before = col_norm(&w);
             coef.fill(0.0);
             let after = orthogonalise(&self.v, self.nv, &mut w, &mut coef);
             let j = self.k;
@@ -300,82 +332,115 @@ impl Arnoldi {
         }
     }
 
-    /// Ritz pairs (θ, y, residual) of the applied part, y of length k with ‖y‖ = 1; the
-    /// residual ‖T x − θ x‖ of x = V y follows from the Arnoldi relation.
-    fn ritz(&self) -> Vec<(c64, Vec<c64>, f64)> {
+    /// The `count` Ritz pairs (θ, y, residual) of largest |θ| among those with Im θ ≤ 0 (one of
+    /// each conjugate pair), by decreasing |θ|, with ‖y‖ = 1; `rigid` more are added for every
+    /// θ beyond `rigid_theta` (rigid-body modes, which the caller drops). The residual
+    /// ‖T x − θ x‖ of x = V y follows from the Arnoldi relation.
+    ///
+    /// The projected matrix H_k is block upper Hessenberg (lower bandwidth = the block size)
+    /// until a thick restart fills its leading block. While it is banded, only its eigenvalues
+    /// come from QR, and the few wanted vectors from inverse iteration on H_k − θI, which
+    /// costs O(k²) each with the band: at k = 80 that halves the cost of the projected problem,
+    /// the largest single item of a sweep.
+    fn ritz(&self, count: usize, rigid_theta: f64) -> Vec<Ritz> {
         let k = self.k;
         if k == 0 {
             return Vec::new();
         }
         let hk = self.h.submatrix(0, 0, k, k).to_owned();
-        let Some((theta, u)) = small_eigen(&hk) else {
+        let band = (0..k)
+            .map(|j| {
+                (j..k)
+                    .rev()
+                    .find(|&i| hk[(i, j)] != 0.0)
+                    .map_or(0, |i| i - j)
+            })
+            .max()
+            .unwrap_or(0);
+        let banded = band <= 4;
+        let Some((theta, u)) = small_eigen(&hk, !banded) else {
             return Vec::new();
         };
-        let mut ys: Vec<Vec<c64>> = (0..k)
-            .map(|c| {
-                let y: Vec<c64> = u.col(c).iter().copied().collect();
-                let ny = super::vec_norm(&y).max(1e-300);
-                y.iter().map(|z| *z / ny).collect()
+        let mut order: Vec<usize> = (0..k).filter(|&c| theta[c].im <= 0.0).collect();
+        order.sort_by(|&a, &b| theta[b].norm().total_cmp(&theta[a].norm()));
+        let rigid = order
+            .iter()
+            .filter(|&&c| theta[c].norm() > rigid_theta)
+            .count();
+        let mut take = (count + rigid).min(order.len());
+        // Never split a cluster of repeated values between taken and left.
+        while take < order.len()
+            && (theta[order[take]] - theta[order[take - 1]]).norm()
+                <= 1e-10 * theta[order[take - 1]].norm()
+        {
+            take += 1;
+        }
+        order.truncate(take);
+        let mut ys: Vec<Vec<c64>> = order
+            .iter()
+            .map(|&c| match &u {
+                Some(u) => {
+                    let y: Vec<c64> = u.col(c).iter().copied().collect();
+                    let ny = super::vec_norm(&y).max(1e-300);
+                    y.iter().map(|z| *z / ny).collect()
+                }
+                None => Vec::new(),
             })
             .collect();
         // Repeated Ritz values (an isotropic rotor at rest): the eigenvectors QR returns for
-        // them need not span the eigenspace. Block inverse iteration on H_k − θI replaces them
-        // with an orthonormal basis of it.
-        let mut in_cluster = vec![false; k];
-        for c in 0..k {
-            if in_cluster[c] {
+        // them need not span the eigenspace, so clusters always take block inverse iteration
+        // on H_k − θI, which gives an orthonormal basis of it; with a banded H_k every value
+        // does (a cluster of one).
+        let mut in_cluster = vec![false; order.len()];
+        let mut done = vec![false; order.len()];
+        for a in 0..order.len() {
+            if done[a] {
                 continue;
             }
-            let group: Vec<usize> = (c..k)
-                .filter(|&d| {
-                    !in_cluster[d] && (theta[d] - theta[c]).norm() <= 1e-10 * theta[c].norm()
-                })
+            let ta = theta[order[a]];
+            let group: Vec<usize> = (a..order.len())
+                .filter(|&b| !done[b] && (theta[order[b]] - ta).norm() <= 1e-10 * ta.norm())
                 .collect();
-            if group.len() < 2 {
+            for &b in &group {
+                done[b] = true;
+                in_cluster[b] = group.len() > 1;
+            }
+            if group.len() < 2 && !banded {
                 continue;
             }
-            for &d in &group {
-                in_cluster[d] = true;
-            }
-            let t = theta[c] * (1.0 + 1e-13);
-            let shifted = Mat::<c64>::from_fn(k, k, |i, j| {
-                c64::new(hk[(i, j)], 0.0) - if i == j { t } else { c64::new(0.0, 0.0) }
-            });
-            let lu = shifted.partial_piv_lu();
-            let mut y = Mat::<c64>::from_fn(k, group.len(), |i, j| {
-                c64::new(
-                    (0.3 + (i * (j + 2)) as f64).sin(),
-                    (1.1 + (i + 5 * j) as f64).cos(),
-                )
-            });
-            for _ in 0..2 {
-                lu.solve_in_place_with_conj(Conj::No, y.as_mut());
-                orthonormalise_columns(&mut y);
-            }
-            for (j, &d) in group.iter().enumerate() {
-                ys[d] = y.col(j).iter().copied().collect();
+            let y = inverse_iteration(&hk, ta, group.len(), band.max(1));
+            for (j, &b) in group.iter().enumerate() {
+                ys[b] = y.col(j).iter().copied().collect();
             }
         }
-        ys.into_iter()
-            .enumerate()
-            .map(|(c, y)| {
+        order
+            .iter()
+            .zip(ys)
+            .zip(in_cluster)
+            .map(|((&c, y), clustered)| {
                 // ‖Tx − θx‖² = ‖H_k y − θy‖² + ‖H_tail y‖²; the first term is rounding for a
                 // lone eigenvalue, and measures the cluster's width, not convergence, in a
                 // cluster (where only the second counts).
                 let mut r2 = 0.0;
-                let from = if in_cluster[c] { k } else { 0 };
+                let from = if clustered { k } else { 0 };
                 for i in from..self.nv {
                     let mut acc = if i < k {
                         -theta[c] * y[i]
                     } else {
                         c64::new(0.0, 0.0)
                     };
-                    for (j, yj) in y.iter().enumerate() {
+                    // Column j of H has no entry below row j + band (+ the tail rows).
+                    let j0 = if i < k { i.saturating_sub(band) } else { 0 };
+                    for (j, yj) in y.iter().enumerate().skip(j0) {
                         acc += *yj * self.h[(i, j)];
                     }
                     r2 += acc.norm_sqr();
                 }
-                (theta[c], y, r2.sqrt())
+                Ritz {
+                    theta: theta[c],
+                    y,
+                    resid: r2.sqrt(),
+                }
             })
             .collect()
     }
@@ -384,28 +449,27 @@ impl Arnoldi {
     /// H_k that belongs to the `keep` (or a few more, to finish a conjugate pair or cluster)
     /// Ritz values of largest |θ|, plus the unapplied tail; the Arnoldi relation carries over
     /// with H = [[UᵀH_kU], [H_tail U]]. Returns false when nothing would be gained.
-    fn restart(&mut self, ritz: &[(c64, Vec<c64>, f64)], keep: usize) -> bool {
+    fn restart(&mut self, ritz: &[Ritz], keep: usize) -> bool {
         let (k, nv) = (self.k, self.nv);
         let tail = nv - k;
-        if ritz.len() != k || tail == 0 {
+        if ritz.is_empty() || tail == 0 {
             return false;
         }
-        let mut order: Vec<usize> = (0..k).collect();
-        order.sort_by(|&a, &b| ritz[b].0.norm().total_cmp(&ritz[a].0.norm()));
+        // `ritz` is sorted by decreasing |θ| and holds one of each conjugate pair, whose real
+        // and imaginary parts span the pair's real invariant subspace.
         let mut u: Vec<Vec<f64>> = Vec::new();
         let mut last = f64::NAN;
-        for &i in &order {
-            let t = ritz[i].0.norm();
+        for r in ritz {
+            let t = r.theta.norm();
             if u.len() >= keep && (t - last).abs() > 1e-10 * t {
                 break;
             }
             last = t;
             for part in 0..2 {
-                let mut z: Vec<f64> = ritz[i]
-                    .1
-                    .iter()
-                    .map(|c| if part == 0 { c.re } else { c.im })
-                    .collect();
+                let mut z: Vec<f64> =
+                    r.y.iter()
+                        .map(|c| if part == 0 { c.re } else { c.im })
+                        .collect();
                 let before = z.iter().map(|x| x * x).sum::<f64>().sqrt();
                 for _ in 0..2 {
                     for q in &u {
@@ -471,7 +535,7 @@ fn orthonormalise_columns(z: &mut Mat<c64>) -> bool {
                 z.col_mut(j).copy_from(zj);
             }
         }
-        let nz = z.col(j).norm_l2();
+        let nz = z.col(j).iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
         if !(nz.is_finite() && nz > 0.0) {
             return false;
         }
@@ -481,10 +545,10 @@ fn orthonormalise_columns(z: &mut Mat<c64>) -> bool {
     true
 }
 
-/// Eigenvalues and right eigenvectors of a small real matrix, by faer's unblocked Francis QR.
-/// Measured here it is about 1.5× faster than the default multishift path at 80 rows and no
-/// faster at 120.
-fn small_eigen(h: &Mat<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
+/// Eigenvalues (and, if `vectors`, right eigenvectors) of a small real matrix, by faer's
+/// unblocked Francis QR. Measured here it is about 1.5× faster than the default multishift path
+/// at 80 rows and no faster at 120; without vectors it takes 0.55× the time at 80 rows.
+fn small_eigen(h: &Mat<f64>, vectors: bool) -> Option<(Vec<c64>, Option<Mat<c64>>)> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd;
     let n = h.nrows();
@@ -494,44 +558,48 @@ fn small_eigen(h: &Mat<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
         faer::diag::Diag::<f64>::zeros(n),
         faer::diag::Diag::<f64>::zeros(n),
     );
-    let mut u = Mat::<f64>::zeros(n, n);
+    let mut u = Mat::<f64>::zeros(if vectors { n } else { 0 }, if vectors { n } else { 0 });
     let par = faer::Par::Seq;
-    let scratch = evd::evd_scratch::<f64>(
-        n,
-        evd::ComputeEigenvectors::No,
-        evd::ComputeEigenvectors::Yes,
-        par,
-        params.into(),
-    )
-    .or(faer::linalg::temp_mat_scratch::<f64>(n + 8, 8));
+    let want = if vectors {
+        evd::ComputeEigenvectors::Yes
+    } else {
+        evd::ComputeEigenvectors::No
+    };
+    let scratch =
+        evd::evd_scratch::<f64>(n, evd::ComputeEigenvectors::No, want, par, params.into())
+            .or(faer::linalg::temp_mat_scratch::<f64>(n + 8, 8));
     let mut buf = MemBuffer::try_new(scratch).ok()?;
     evd::evd_real(
         h.as_ref(),
         re.as_mut(),
         im.as_mut(),
         None,
-        Some(u.as_mut()),
+        vectors.then(|| u.as_mut()),
         par,
         MemStack::new(&mut buf),
         params.into(),
     )
     .ok()?;
     let mut theta = vec![c64::new(0.0, 0.0); n];
-    let mut y = Mat::<c64>::zeros(n, n);
+    let mut y = vectors.then(|| Mat::<c64>::zeros(n, n));
     let mut j = 0;
     while j < n {
         if im[j] == 0.0 || j + 1 == n {
             theta[j] = c64::new(re[j], 0.0);
-            for i in 0..n {
-                y[(i, j)] = c64::new(u[(i, j)], 0.0);
+            if let Some(y) = y.as_mut() {
+                for i in 0..n {
+                    y[(i, j)] = c64::new(u[(i, j)], 0.0);
+                }
             }
             j += 1;
         } else {
             theta[j] = c64::new(re[j], im[j]);
             theta[j + 1] = c64::new(re[j], -im[j]);
-            for i in 0..n {
-                y[(i, j)] = c64::new(u[(i, j)], u[(i, j + 1)]);
-                y[(i, j + 1)] = c64::new(u[(i, j)], -u[(i, j + 1)]);
+            if let Some(y) = y.as_mut() {
+                for i in 0..n {
+                    y[(i, j)] = c64::new(u[(i, j)], u[(i, j + 1)]);
+                    y[(i, j + 1)] = c64::new(u[(i, j)], -u[(i, j + 1)]);
+                }
             }
             j += 2;
         }
@@ -539,24 +607,125 @@ fn small_eigen(h: &Mat<f64>) -> Option<(Vec<c64>, Mat<c64>)> {
     Some((theta, y))
 }
 
+/// Orthonormal vectors spanning the eigenspace of the `count`-fold eigenvalue θ of the small
+/// matrix `h` (lower bandwidth `band`): two steps of block inverse iteration on h − θI, with
+/// the shift nudged off θ so that the factorisation stays regular. Partial pivoting only
+/// looks `band` rows down, so the factorisation costs O(band·k²).
+fn inverse_iteration(h: &Mat<f64>, theta: c64, count: usize, band: usize) -> Mat<c64> {
+    let k = h.nrows();
+    let t = theta * (1.0 + 1e-13);
+    let zero = c64::new(0.0, 0.0);
+    // Row-major copy of h − tI: elimination and back substitution then walk rows.
+    let mut a = vec![zero; k * k];
+    let mut scale = 0.0f64;
+    for j in 0..k {
+        let col = h.col(j).try_as_col_major().expect("contiguous").as_slice();
+        scale = scale.max(col.iter().map(|v| v.abs()).sum());
+        for (i, v) in col.iter().enumerate() {
+            a[i * k + j] = c64::new(*v, 0.0);
+        }
+        a[j * k + j] -= t;
+    }
+    let tiny = f64::EPSILON * scale.max(f64::MIN_POSITIVE);
+    // LU with partial pivoting inside the band; `piv[j]` is the row swapped with row j, and
+    // the multipliers of column j are kept in `l[j]`.
+    let mut piv = vec![0usize; k];
+    let mut l = vec![zero; k * band];
+    for j in 0..k {
+        let last = (j + band).min(k - 1);
+        let p = (j..=last)
+            .max_by(|&x, &y| a[x * k + j].norm_sqr().total_cmp(&a[y * k + j].norm_sqr()))
+            .unwrap_or(j);
+        piv[j] = p;
+        if p != j {
+            for c in j..k {
+                a.swap(j * k + c, p * k + c);
+            }
+        }
+        if a[j * k + j].norm() < tiny {
+            a[j * k + j] = c64::new(tiny, 0.0);
+        }
+        let d = a[j * k + j];
+        let (top, rest) = a.split_at_mut((j + 1) * k);
+        let row_j = &top[j * k + j + 1..j * k + k];
+        for (r, i) in (j + 1..=last).enumerate() {
+            let row_i = &mut rest[(i - j - 1) * k..(i - j) * k];
+            let m = row_i[j] / d;
+            l[j * band + r] = m;
+            if m != zero {
+                for (x, u) in row_i[j + 1..].iter_mut().zip(row_j) {
+                    *x -= m * *u;
+                }
+            }
+        }
+    }
+    let mut y = Mat::<c64>::from_fn(k, count, |i, j| {
+        c64::new(pseudo(i, 2 * j + 1), pseudo(i, 2 * j + 2))
+    });
+    let mut v = vec![zero; k];
+    for _ in 0..2 {
+        for c in 0..count {
+            for (i, vi) in v.iter_mut().enumerate() {
+                *vi = y[(i, c)];
+            }
+            // Forward: the row swaps and L (unit, `band` below the diagonal).
+            for j in 0..k {
+                v.swap(j, piv[j]);
+                let vj = v[j];
+                for r in 0..band.min(k - 1 - j) {
+                    v[j + 1 + r] -= l[j * band + r] * vj;
+                }
+            }
+            // Backward: U, row by row.
+            for j in (0..k).rev() {
+                let row = &a[j * k..(j + 1) * k];
+                let mut acc = v[j];
+                for (u, x) in row[j + 1..].iter().zip(&v[j + 1..]) {
+                    acc -= *u * *x;
+                }
+                v[j] = acc / row[j];
+            }
+            for (i, vi) in v.iter().enumerate() {
+                y[(i, c)] = *vi;
+            }
+        }
+        orthonormalise_columns(&mut y);
+    }
+    y
+}
+
+/// A Ritz pair of the projected matrix: θ, y (‖y‖ = 1) and the residual ‖T V y − θ V y‖.
+struct Ritz {
+    theta: c64,
+    y: Vec<c64>,
+    resid: f64,
+}
+
+/// |θ| of a rigid-body mode (|λ̂| ≤ 1e-6) seen from the shift: larger than any elastic one.
+fn rigid_theta(s: f64) -> f64 {
+    1.0 / (s.abs() + 1e-6)
+}
+
 /// Eigenvalue candidates from Ritz pairs: λ̂ = σ + 1/θ, upper half plane, finite, not rigid.
 struct Cand {
     lambda: c64,
-    y: Vec<c64>,
+    /// Index into the Ritz pairs.
+    at: usize,
     resid: f64,
     theta: f64,
 }
 
-fn candidates(ritz: Vec<(c64, Vec<c64>, f64)>, s: f64) -> Vec<Cand> {
+fn candidates(ritz: &[Ritz], s: f64) -> Vec<Cand> {
     let rigid = 1e-6;
     let mut c: Vec<Cand> = ritz
-        .into_iter()
-        .filter(|(t, _, _)| t.norm() > 0.0)
-        .map(|(t, y, r)| Cand {
-            lambda: c64::new(s, 0.0) + c64::new(1.0, 0.0) / t,
-            y,
-            resid: r,
-            theta: t.norm(),
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.theta.norm() > 0.0)
+        .map(|(at, r)| Cand {
+            lambda: c64::new(s, 0.0) + c64::new(1.0, 0.0) / r.theta,
+            at,
+            resid: r.resid,
+            theta: r.theta.norm(),
         })
         .filter(|c| c.lambda.im >= -1e-9 * c.lambda.norm() && c.lambda.norm() > rigid)
         .collect();
@@ -569,24 +738,18 @@ fn start_block(len: usize, count: usize, warm: Option<&[Vec<c64>]>) -> Vec<Col<f
     // imaginary parts of the previous speed's vectors folded into the same block.
     (0..count)
         .map(|b| {
-            let mut v = Col::from_fn(len, |i| {
-                (1.0 + i as f64 * (0.618 + b as f64)).sin()
-                    + (0.3 + i as f64 * (1.7 + b as f64)).cos()
-            });
+            let mut v = Col::from_fn(len, |i| pseudo(i, 100 + b));
             if let Some(w) = warm {
-                let norm = v.norm_l2();
+                let norm = col_norm(&v);
                 let mut acc = Col::<f64>::zeros(len);
                 for (j, x) in w.iter().enumerate() {
-                    let (a, c) = (
-                        (1.3 + (j + b) as f64).sin(),
-                        (0.7 * (j + 2 * b) as f64).cos(),
-                    );
+                    let (a, c) = (pseudo(j, 200 + b), pseudo(j, 300 + b));
                     let nx = super::vec_norm(x).max(1e-300);
                     for i in 0..len {
                         acc[i] += (a * x[i].re + c * x[i].im) / nx;
                     }
                 }
-                let na = acc.norm_l2();
+                let na = col_norm(&acc);
                 if na > 0.0 {
                     v = &v * faer::Scale(1e-3 / norm) + &acc * faer::Scale(1.0 / na);
                 }
@@ -607,32 +770,33 @@ pub struct WarmStart {
 }
 
 /// Grows `kr` until `done` accepts its Ritz candidates (checked first at `first`, then every
-/// few steps) or the space is exhausted; returns the last candidates and whether they were
-/// accepted.
+/// few steps) or the space is exhausted; returns the last Ritz pairs, their candidates and
+/// whether they were accepted. `count` Ritz pairs are formed at each check (enough for the
+/// wanted modes and for what a thick restart keeps).
 fn converge(
     kr: &mut Arnoldi,
     op: &mut Operator,
     first: usize,
-    keep: usize,
+    (count, keep): (usize, usize),
     shift: f64,
     done: &mut dyn FnMut(&[Cand]) -> bool,
-) -> (Vec<Cand>, bool) {
+) -> (Vec<Ritz>, Vec<Cand>, bool) {
     let cap = kr.v.ncols();
     let mut dim = first.min(cap);
     let mut restarts = 0;
     loop {
         kr.grow(op, dim);
-        let ritz = kr.ritz();
-        let cands = candidates(ritz.clone(), shift);
+        let ritz = kr.ritz(count, rigid_theta(shift));
+        let cands = candidates(&ritz, shift);
         if done(&cands) {
-            return (cands, true);
+            return (ritz, cands, true);
         }
         if kr.k >= kr.nv {
-            return (cands, false);
+            return (ritz, cands, false);
         }
         if kr.k >= cap {
             if restarts >= MAX_RESTARTS || !kr.restart(&ritz, keep) {
-                return (cands, false);
+                return (ritz, cands, false);
             }
             restarts += 1;
             dim = cap;
@@ -698,9 +862,14 @@ pub fn sparse_eigenpairs(
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
     let mut right = Arnoldi::new(len, cap, &starts);
     let tol = opts.tol;
-    let (cands, ok) = converge(&mut right, &mut op, first, keep, s, &mut |c: &[Cand]| {
-        c.len() >= nev && c[..nev].iter().all(|c| c.resid <= tol * c.theta)
-    });
+    let (ritz, cands, ok) = converge(
+        &mut right,
+        &mut op,
+        first,
+        (nev.max(keep / 2) + 4, keep),
+        s,
+        &mut |c: &[Cand]| c.len() >= nev && c[..nev].iter().all(|c| c.resid <= tol * c.theta),
+    );
     // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
     // fewer than `nev` when M is singular and the problem small.
     let exhausted = right.k >= right.nv || right.k >= len;
@@ -709,7 +878,7 @@ pub fn sparse_eigenpairs(
     }
     let wanted: Vec<Cand> = cands.into_iter().take(nev).collect();
     let lambdas: Vec<c64> = wanted.iter().map(|w| w.lambda).collect();
-    let ys: Vec<Vec<c64>> = wanted.iter().map(|w| w.y.clone()).collect();
+    let ys: Vec<Vec<c64>> = wanted.iter().map(|w| ritz[w.at].y.clone()).collect();
     let rights = right.vectors(&ys);
     if !opts.left {
         let pairs: Vec<StatePair> = wanted
@@ -797,8 +966,8 @@ fn left_vectors(
         // whose eigenvalue happens to lie nearest λ̂.
         let mut z = Mat::<c64>::from_fn(n, end - start, |i, j| {
             c64::new(
-                (0.37 + (i + 7 * (start + j)) as f64 * 0.618).sin(),
-                (0.11 + (i + 3 * (start + j)) as f64 * 1.3).cos(),
+                pseudo(i, 400 + 2 * (start + j)),
+                pseudo(i, 401 + 2 * (start + j)),
             )
         });
         for _ in 0..2 {
