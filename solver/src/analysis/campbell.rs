@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use faer::{Mat, c64};
+use faer::c64;
 
 use super::modes::{
     Method, Mode, ModeOptions, SolveError, SparseCache, Whirl, classify, modes_with_matrices,
@@ -275,33 +275,67 @@ fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
 /// The NC2O matrix (SPEC §5) between modes `a` (mass matrix `ma`) and modes `b` (`mb`), all
 /// solved with the same pencil scale.
 pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<f64>> {
-    // B·φ once per vector and mass matrix; every entry is then a plain inner product.
+    // B·φ once per vector and mass matrix (once per vector when the mass matrix is the same
+    // at both speeds, as it is unless a bearing adds speed-dependent mass); every entry is
+    // then an inner product, all of them taken as one real matrix product.
     let bphi = |m: &Sparse, modes: &[Mode]| -> Vec<Vec<c64>> {
         modes.iter().map(|md| apply_b(m, &md.right)).collect()
     };
-    let (ba_a, ba_b, bb_a, bb_b) = (bphi(ma, a), bphi(ma, b), bphi(mb, a), bphi(mb, b));
-    let da: Vec<f64> = a
-        .iter()
-        .zip(&ba_a)
-        .map(|(m, bp)| inner(&m.left, bp).norm())
-        .collect();
-    let db: Vec<f64> = b
-        .iter()
-        .zip(&bb_b)
-        .map(|(m, bp)| inner(&m.left, bp).norm())
-        .collect();
-    // The cross products ψᵢᴴB φ′ⱼ and ψ′ⱼᴴB′φᵢ for all pairs at once: two complex matrix
-    // products (a tenth of the time of the pairwise loops).
-    let len = a.first().or(b.first()).map_or(0, |m| m.right.len());
-    let cols = |v: &[&Vec<c64>]| Mat::<c64>::from_fn(len, v.len(), |i, j| v[j][i]);
-    let left_a = cols(&a.iter().map(|m| &m.left).collect::<Vec<_>>());
-    let left_b = cols(&b.iter().map(|m| &m.left).collect::<Vec<_>>());
-    let ab = left_a.adjoint() * cols(&ba_b.iter().collect::<Vec<_>>());
-    let ba = left_b.adjoint() * cols(&bb_a.iter().collect::<Vec<_>>());
+    let same_m =
+        ma.col_ptr() == mb.col_ptr() && ma.row_idx() == mb.row_idx() && ma.val() == mb.val();
+    let ba_b = bphi(ma, b);
+    let bb_a = bphi(mb, a);
+    let ab = cross(&a.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &ba_b);
+    let ba = cross(&b.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &bb_a);
+    let da: Vec<f64> = if same_m {
+        (0..a.len())
+            .map(|i| inner(&a[i].left, &bb_a[i]).norm())
+            .collect()
+    } else {
+        a.iter()
+            .map(|m| inner(&m.left, &apply_b(ma, &m.right)).norm())
+            .collect()
+    };
+    let db: Vec<f64> = if same_m {
+        (0..b.len())
+            .map(|j| inner(&b[j].left, &ba_b[j]).norm())
+            .collect()
+    } else {
+        b.iter()
+            .map(|m| inner(&m.left, &apply_b(mb, &m.right)).norm())
+            .collect()
+    };
     (0..a.len())
         .map(|i| {
             (0..b.len())
-                .map(|j| ab[(i, j)].norm() * ba[(j, i)].norm() / (da[i] * db[j]))
+                .map(|j| ab[i][j].norm() * ba[j][i].norm() / (da[i] * db[j]))
+                .collect()
+        })
+        .collect()
+}
+
+/// ψᵢᴴxⱼ for all i, j, as one real matrix product of the stacked real and imaginary parts.
+fn cross(psi: &[&[c64]], x: &[Vec<c64>]) -> Vec<Vec<c64>> {
+    let len = psi.first().map_or(0, |p| p.len());
+    let (np, nx) = (psi.len(), x.len());
+    let split = |v: &[&[c64]]| {
+        faer::Mat::<f64>::from_fn(len, 2 * v.len(), |r, c| {
+            let z = v[c % v.len()][r];
+            if c < v.len() { z.re } else { z.im }
+        })
+    };
+    let xs: Vec<&[c64]> = x.iter().map(|v| &v[..]).collect();
+    let (p, q) = (split(psi), split(&xs));
+    let g = p.transpose() * q;
+    (0..np)
+        .map(|i| {
+            (0..nx)
+                .map(|j| {
+                    c64::new(
+                        g[(i, j)] + g[(np + i, nx + j)],
+                        g[(i, nx + j)] - g[(np + i, j)],
+                    )
+                })
                 .collect()
         })
         .collect()
@@ -325,11 +359,23 @@ fn apply_b(m: &Sparse, phi: &[c64]) -> Vec<c64> {
     out
 }
 
-/// ψᴴx.
+/// ψᴴx, with four independent accumulators (a single running sum waits on each addition and
+/// made the NC2O matrices 9 % of a sweep).
 fn inner(psi: &[c64], x: &[c64]) -> c64 {
-    psi.iter()
-        .zip(x)
-        .fold(c64::new(0.0, 0.0), |s, (a, b)| s + a.conj() * b)
+    let (mut re, mut im) = ([0.0f64; 4], [0.0f64; 4]);
+    let (pc, xc) = (psi.chunks_exact(4), x.chunks_exact(4));
+    let (pr, xr) = (pc.remainder(), xc.remainder());
+    for (p, v) in pc.zip(xc) {
+        for l in 0..4 {
+            re[l] += p[l].re * v[l].re + p[l].im * v[l].im;
+            im[l] += p[l].re * v[l].im - p[l].im * v[l].re;
+        }
+    }
+    let mut s = c64::new(re[0] + re[1] + re[2] + re[3], im[0] + im[1] + im[2] + im[3]);
+    for (p, v) in pr.iter().zip(xr) {
+        s += p.conj() * v;
+    }
+    s
 }
 
 /// Groups of nearly equal eigenvalues (within 1 % of each other): pairs whose eigenvectors may
@@ -444,6 +490,10 @@ struct Sweep<'a> {
     /// Per curve in a veering: its mode (and mass matrix) from before the veering began.
     veer_ref: std::collections::HashMap<usize, (Mode, Sparse, usize)>,
 }
+
+/// Consecutive speeds a solver thread takes at a time: a warm start from the neighbouring speed
+/// needs a smaller Krylov space than one from T speeds back.
+const RUN: usize = 8;
 
 /// Solves one speed of a sweep: the lowest `window` elastic modes.
 fn solve_step(
@@ -839,8 +889,9 @@ pub fn campbell(
         veer_ref: Default::default(),
     };
     // The speeds of the list are independent: worker threads solve them (thread t takes every
-    // T-th speed, warm-starting from its own previous one) while this thread tracks them in
-    // order. Bounded channels keep only a few steps' eigenvectors alive at a time, whatever the
+    // T-th run of RUN consecutive speeds, warm-starting from its own previous one, which is the
+    // neighbouring speed but at the start of a run) while this thread tracks them in order.
+    // Bounded channels keep only a few steps' eigenvectors alive at a time, whatever the
     // length of the sweep. With one thread (or on wasm32, which cannot spawn one) the tracking
     // solves each speed itself.
     let threads = if opts.threads > 0 {
@@ -871,13 +922,17 @@ pub fn campbell(
         std::thread::scope(|scope| -> Result<(), CampbellError> {
             let mut inbox = Vec::with_capacity(threads);
             for t in 0..threads {
-                let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Step, SolveError>>(2);
+                let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Step, SolveError>>(RUN + 2);
                 inbox.push(rx);
                 let mo = &mode_opts;
                 let mut cache = seed.clone();
                 let control = &control;
                 scope.spawn(move || {
-                    for &s in speeds.iter().skip(t).step_by(threads) {
+                    let mine = speeds
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| (i / RUN) % threads == t);
+                    for (_, &s) in mine {
                         if s == speeds[0] {
                             continue;
                         }
@@ -897,7 +952,7 @@ pub fn campbell(
                     return Err(CampbellError::Cancelled);
                 }
                 if i > 0 {
-                    let st = inbox[i % threads].recv().unwrap_or_else(|_| {
+                    let st = inbox[(i / RUN) % threads].recv().unwrap_or_else(|_| {
                         Err(SolveError::Unsupported("a solver thread stopped".into()))
                     })?;
                     sw.solved.insert(s.to_bits(), st);

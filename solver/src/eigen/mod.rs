@@ -5,6 +5,7 @@
 //! blocks (s² ≈ ‖K‖/‖M‖); M is never inverted, so a singular M only adds infinite
 //! eigenvalues, which are dropped.
 
+mod band;
 mod sparse;
 
 pub use sparse::{ShiftPattern, SparseOptions, WarmStart, sparse_eigenpairs};

@@ -20,6 +20,7 @@ use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Col, Conj, Mat, c64};
 
+use super::band::{BandLu, BandPlan, Scalar};
 use super::{EigenError, StatePair, biorthonormalise_with};
 use crate::assembly::{Sparse, triplets};
 
@@ -30,7 +31,10 @@ pub struct SparseOptions {
     pub nev: usize,
     /// Real shift in units of the pencil's frequency scale (just below 0: the lowest modes).
     pub shift: f64,
-    /// Relative Ritz residual for convergence.
+    /// Relative Ritz residual for convergence. The default, 1e-11, sits a decade above the
+    /// rounding floor of the residual estimate (about 3e-12 on the benchmark rotors, where a
+    /// tolerance of 1e-12 was met only by the noise dipping under it, after thick restarts);
+    /// the eigenvalues still agree with the dense solver's to 1e-9.
     pub tol: f64,
     /// Whether to compute left eigenvectors (otherwise `left` is empty and the right vectors
     /// are only normalised).
@@ -42,7 +46,7 @@ impl Default for SparseOptions {
         Self {
             nev: 12,
             shift: -1e-3,
-            tol: 1e-12,
+            tol: 1e-11,
             left: true,
         }
     }
@@ -101,6 +105,56 @@ pub struct ShiftPattern {
     symbolic: SymbolicLu<usize>,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
+    /// The banded ordering, where the band is narrow enough to factorise in band form.
+    band: Option<std::sync::Arc<BandPlan>>,
+}
+
+/// Whether to factorise in band form: when the band is narrow and mostly filled. A single
+/// shaft's band (7 + 7 on the 340-DOF benchmark rotor, 79 % of it nonzero) factorises three
+/// times faster in band form than by the general sparse LU; a rotor in a casing (19 + 19, 23 %
+/// filled) has too much band the sparse LU never touches, and takes it 1.4 times slower.
+fn banded(plan: &BandPlan, nnz: usize) -> bool {
+    let n = plan.order.len();
+    let width = plan.kl + plan.ku + 1;
+    width <= 97 && 2 * nnz >= n * width
+}
+
+/// LU factors of Q(σ) or Q(λ) for the eigensolver: banded where the pattern allows.
+pub(crate) enum Factor<T> {
+    Band(BandLu<T>, std::sync::Arc<BandPlan>),
+    Sparse(Box<Lu<usize, T>>),
+}
+
+impl<T> Factor<T>
+where
+    T: Scalar + faer::traits::ComplexField,
+{
+    /// x ← Q⁻¹x (`transpose`: x ← Q⁻ᵀx).
+    pub(crate) fn solve_in_place(&self, x: &mut [T], transpose: bool, scratch: &mut Vec<T>) {
+        match self {
+            Factor::Band(lu, plan) => {
+                scratch.clear();
+                scratch.extend(plan.order.iter().map(|&o| x[o]));
+                if transpose {
+                    lu.solve_transpose(scratch);
+                } else {
+                    lu.solve(scratch);
+                }
+                for (new, &old) in plan.order.iter().enumerate() {
+                    x[old] = scratch[new];
+                }
+            }
+            Factor::Sparse(lu) => {
+                let n = x.len();
+                let xm = faer::MatMut::from_column_major_slice_mut(x, n, 1);
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, xm);
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, xm);
+                }
+            }
+        }
+    }
 }
 
 impl std::fmt::Debug for ShiftPattern {
@@ -123,10 +177,12 @@ impl ShiftPattern {
         let q = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t)
             .map_err(|_| EigenError::NoConvergence)?;
         let symbolic = SymbolicLu::try_new(q.symbolic()).map_err(|_| EigenError::Singular)?;
+        let plan = BandPlan::new(q.col_ptr(), q.row_idx());
         Ok(Self {
             symbolic,
             col_ptr: q.col_ptr().to_vec(),
             row_idx: q.row_idx().to_vec(),
+            band: banded(&plan, q.row_idx().len()).then(|| std::sync::Arc::new(plan)),
         })
     }
 
@@ -182,6 +238,31 @@ impl ShiftPattern {
         Some(SparseColMat::new(sym, val))
     }
 
+    /// The LU factors of Σ wᵢ·Aᵢ for the eigensolver, in band form where the band is narrow.
+    pub(crate) fn factor_any<T>(&self, parts: &[(&Sparse, T)]) -> Result<Factor<T>, EigenError>
+    where
+        T: Scalar
+            + faer::traits::ComplexField
+            + Default
+            + std::ops::AddAssign
+            + std::ops::Mul<f64, Output = T>,
+    {
+        let Some(plan) = &self.band else {
+            return self.factor(parts).map(|lu| Factor::Sparse(Box::new(lu)));
+        };
+        let q = self.combine(parts).ok_or(EigenError::NoConvergence)?;
+        let (cp, ri, v) = (q.col_ptr(), q.row_idx(), q.val());
+        BandLu::factor(plan, |push| {
+            for j in 0..cp.len() - 1 {
+                for p in cp[j]..cp[j + 1] {
+                    push(ri[p], j, v[p]);
+                }
+            }
+        })
+        .map(|lu| Factor::Band(lu, plan.clone()))
+        .ok_or(EigenError::Singular)
+    }
+
     /// The LU factors of Σ wᵢ·Aᵢ.
     pub(crate) fn factor<T>(&self, parts: &[(&Sparse, T)]) -> Result<Lu<usize, T>, EigenError>
     where
@@ -200,11 +281,11 @@ impl ShiftPattern {
 struct Operator<'a> {
     m: &'a Sparse,
     c: &'a Sparse,
-    lu: Lu<usize, f64>,
+    lu: Factor<f64>,
     n: usize,
     shift: f64,
     c_scale: f64,
-    rhs: Mat<f64>,
+    scratch: Vec<f64>,
 }
 
 impl Operator<'_> {
@@ -214,26 +295,13 @@ impl Operator<'_> {
         let s = self.shift;
         let (x1, x2) = x.split_at(n);
         let (y1, y2) = y.split_at_mut(n);
-        let mut rhs = self.rhs.col_mut(0);
-        rhs.fill(0.0);
-        let r = rhs
-            .try_as_col_major_mut()
-            .expect("contiguous")
-            .as_slice_mut();
-        spmv(self.m, x2, r, -1.0);
-        spmv(self.c, x1, r, -self.c_scale);
-        spmv(self.m, x1, r, -s);
-        self.lu
-            .solve_in_place_with_conj(Conj::No, self.rhs.as_mut());
-        let r = self
-            .rhs
-            .col(0)
-            .try_as_col_major()
-            .expect("contiguous")
-            .as_slice();
-        y1.copy_from_slice(r);
+        y1.fill(0.0);
+        spmv(self.m, x2, y1, -1.0);
+        spmv(self.c, x1, y1, -self.c_scale);
+        spmv(self.m, x1, y1, -s);
+        self.lu.solve_in_place(y1, false, &mut self.scratch);
         for i in 0..n {
-            y2[i] = x1[i] + s * r[i];
+            y2[i] = x1[i] + s * y1[i];
         }
     }
 }
@@ -765,8 +833,34 @@ fn start_block(len: usize, count: usize, warm: Option<&[Vec<c64>]>) -> Vec<Col<f
 pub struct WarmStart {
     /// Right state vectors.
     pub right: Vec<Vec<c64>>,
-    /// Krylov dimension at which the process converged.
+    /// Their eigenvalues (scaled pencil).
+    pub lambda: Vec<c64>,
+    /// Krylov dimension at which to check first (where the process converged, less what the
+    /// margin by which it converged suggests it could spare).
     pub dim: usize,
+}
+
+/// Krylov dimensions per decade of residual, as measured on the benchmark rotors (the
+/// slowest wanted Ritz values gain about a decade every three dimensions near convergence).
+const DIMS_PER_DECADE: f64 = 3.0;
+
+impl WarmStart {
+    fn record(&mut self, pairs: &[StatePair], scale: f64, dim: usize, worst: f64) {
+        self.right = pairs.iter().map(|p| p.right.clone()).collect();
+        self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        // `worst` = the largest residual relative to the tolerance (≤ 1 when converged). A
+        // failed first check costs as much as some fifteen dimensions, so the next speed tries
+        // one fewer only with a margin of one and a half decades.
+        let spare = usize::from(worst < 0.03);
+        self.dim = dim.saturating_sub(spare);
+    }
+
+    /// Whether the previous eigenvalues hold a close pair (relative gap below 1 %), which a
+    /// single start vector would resolve slowly or, for an exact repeat, not at all.
+    fn has_close_pair(&self) -> bool {
+        let l = &self.lambda;
+        (0..l.len()).any(|i| (i + 1..l.len()).any(|j| (l[i] - l[j]).norm() < 1e-2 * l[i].norm()))
+    }
 }
 
 /// Grows `kr` until `done` accepts its Ritz candidates (checked first at `first`, then every
@@ -779,8 +873,8 @@ fn converge(
     first: usize,
     (count, keep): (usize, usize),
     shift: f64,
-    done: &mut dyn FnMut(&[Cand]) -> bool,
-) -> (Vec<Ritz>, Vec<Cand>, bool) {
+    worst: &mut dyn FnMut(&[Cand]) -> f64,
+) -> (Vec<Ritz>, Vec<Cand>, f64) {
     let cap = kr.v.ncols();
     let mut dim = first.min(cap);
     let mut restarts = 0;
@@ -788,22 +882,26 @@ fn converge(
         kr.grow(op, dim);
         let ritz = kr.ritz(count, rigid_theta(shift));
         let cands = candidates(&ritz, shift);
-        if done(&cands) {
-            return (ritz, cands, true);
-        }
-        if kr.k >= kr.nv {
-            return (ritz, cands, false);
+        let w = worst(&cands);
+        if w <= 1.0 || kr.k >= kr.nv {
+            return (ritz, cands, w);
         }
         if kr.k >= cap {
             if restarts >= MAX_RESTARTS || !kr.restart(&ritz, keep) {
-                return (ritz, cands, false);
+                return (ritz, cands, w);
             }
             restarts += 1;
             dim = cap;
             continue;
         }
-        // Each check costs a dense eigendecomposition of the projected matrix: not too often.
-        dim = (dim + (dim / 4).max(8)).min(cap);
+        // Each check costs an eigendecomposition of the projected matrix: not too often. Near
+        // convergence the residual says how many more dimensions it needs.
+        let need = if w.is_finite() {
+            (w.log10() * DIMS_PER_DECADE).ceil() as usize + 2
+        } else {
+            usize::MAX
+        };
+        dim = (dim + need.clamp(2, (dim / 4).max(8))).min(cap);
     }
 }
 
@@ -834,7 +932,7 @@ pub fn sparse_eigenpairs(
             &own
         }
     };
-    let lu = pattern.factor(&[(k, ks), (c, s * cs), (m, s * s)])?;
+    let lu = pattern.factor_any(&[(k, ks), (c, s * cs), (m, s * s)])?;
     let mut op = Operator {
         m,
         c,
@@ -842,7 +940,7 @@ pub fn sparse_eigenpairs(
         n,
         shift: s,
         c_scale: cs,
-        rhs: Mat::zeros(n, 1),
+        scratch: Vec::with_capacity(n),
     };
     let len = 2 * n;
     let nev = opts.nev.min(n);
@@ -857,19 +955,34 @@ pub fn sparse_eigenpairs(
         .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
     // With a warm start, the first check where the previous speed converged.
     let first = warm.map_or(2 * nev + 8, |w| w.dim.max(nev + 4));
-    // An isotropic rotor has every eigenvalue twice: a block of two start vectors.
-    let block = 2;
+    // An isotropic rotor has every eigenvalue twice: a block of two start vectors, unless the
+    // previous speed showed every eigenvalue well apart (a single vector then needs a smaller
+    // space for the same accuracy).
+    let block = if warm.is_some_and(|w| w.lambda.len() == w.right.len() && !w.has_close_pair()) {
+        1
+    } else {
+        2
+    };
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
     let mut right = Arnoldi::new(len, cap, &starts);
     let tol = opts.tol;
-    let (ritz, cands, ok) = converge(
+    let (ritz, cands, worst) = converge(
         &mut right,
         &mut op,
         first,
         (nev.max(keep / 2) + 4, keep),
         s,
-        &mut |c: &[Cand]| c.len() >= nev && c[..nev].iter().all(|c| c.resid <= tol * c.theta),
+        &mut |c: &[Cand]| {
+            if c.len() < nev {
+                return f64::INFINITY;
+            }
+            c[..nev]
+                .iter()
+                .map(|c| c.resid / (tol * c.theta))
+                .fold(0.0, f64::max)
+        },
     );
+    let ok = worst <= 1.0;
     // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
     // fewer than `nev` when M is singular and the problem small.
     let exhausted = right.k >= right.nv || right.k >= len;
@@ -891,8 +1004,7 @@ pub fn sparse_eigenpairs(
             })
             .collect();
         if let Some(w) = start {
-            w.right = pairs.iter().map(|p| p.right.clone()).collect();
-            w.dim = right.k;
+            w.record(&pairs, scale, right.k, worst);
         }
         return Ok(pairs);
     }
@@ -922,8 +1034,7 @@ pub fn sparse_eigenpairs(
     };
     biorthonormalise_with(scale, &bprod, &mut pairs);
     if let Some(w) = start {
-        w.right = pairs.iter().map(|p| p.right.clone()).collect();
-        w.dim = right.k;
+        w.record(&pairs, scale, right.k, worst);
     }
     Ok(pairs)
 }
@@ -960,7 +1071,7 @@ fn left_vectors(
         while end < lambdas.len() && (lambdas[end] - lam).norm() <= 1e-8 * lam.norm() {
             end += 1;
         }
-        let f = pattern.factor(&[(k, one * ks), (c, lam * cs), (m, lam * lam)])?;
+        let f = pattern.factor_any(&[(k, one * ks), (c, lam * cs), (m, lam * lam)])?;
         // Block inverse iteration: the columns are kept orthonormal, so that a cluster's
         // vectors span its whole left space instead of all leaning towards the direction
         // whose eigenvalue happens to lie nearest λ̂.
@@ -970,8 +1081,16 @@ fn left_vectors(
                 pseudo(i, 401 + 2 * (start + j)),
             )
         });
+        let mut scratch = Vec::with_capacity(n);
         for _ in 0..2 {
-            f.solve_transpose_in_place_with_conj(Conj::No, z.as_mut());
+            for j in 0..z.ncols() {
+                let col = z
+                    .col_mut(j)
+                    .try_as_col_major_mut()
+                    .expect("contiguous")
+                    .as_slice_mut();
+                f.solve_in_place(col, true, &mut scratch);
+            }
             if !orthonormalise_columns(&mut z) {
                 return Err(EigenError::NoConvergence);
             }
