@@ -296,9 +296,12 @@ impl Operator<'_> {
         let (x1, x2) = x.split_at(n);
         let (y1, y2) = y.split_at_mut(n);
         y1.fill(0.0);
-        spmv(self.m, x2, y1, -1.0);
+        // −M x₂ − sM x₁ = −M (x₂ + s x₁): one pass over M; y₂ holds the sum until the end.
+        for i in 0..n {
+            y2[i] = x2[i] + s * x1[i];
+        }
+        spmv(self.m, y2, y1, -1.0);
         spmv(self.c, x1, y1, -self.c_scale);
-        spmv(self.m, x1, y1, -s);
         self.lu.solve_in_place(y1, false, &mut self.scratch);
         for i in 0..n {
             y2[i] = x1[i] + s * y1[i];
@@ -426,7 +429,22 @@ impl Arnoldi {
             .max()
             .unwrap_or(0);
         let banded = band <= 4;
-        let Some((theta, u)) = small_eigen(&hk, !banded) else {
+        let hessenberg = band <= 1 && k >= 3;
+        let quick = hessenberg
+            .then(|| {
+                let mut a = vec![0.0; k * k];
+                for j in 0..k {
+                    for i in 0..k.min(j + 2) {
+                        a[i * k + j] = hk[(i, j)];
+                    }
+                }
+                hessenberg_eigenvalues(&mut a, k)
+            })
+            .flatten();
+        let Some((theta, u)) = quick
+            .map(|t| (t, None))
+            .or_else(|| small_eigen(&hk, !banded))
+        else {
             return Vec::new();
         };
         let mut order: Vec<usize> = (0..k).filter(|&c| theta[c].im <= 0.0).collect();
@@ -673,6 +691,180 @@ fn small_eigen(h: &Mat<f64>, vectors: bool) -> Option<(Vec<c64>, Option<Mat<c64>
         }
     }
     Some((theta, y))
+}
+
+/// Eigenvalues of an upper Hessenberg matrix (row-major, overwritten) by the Francis
+/// double-shift QR iteration on the active window only, as in EISPACK's `hqr`: no Schur vectors
+/// and no reduction to Hessenberg form, which the projected matrix of a single-vector Arnoldi
+/// process already has. faer's general path reduces it again and accumulates the
+/// transformations, twice the work. None if an eigenvalue takes more than 60 iterations.
+fn hessenberg_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<c64>> {
+    let at = |i: usize, j: usize| i * n + j;
+    let sign = |a: f64, b: f64| if b >= 0.0 { a.abs() } else { -a.abs() };
+    let mut wr = vec![0.0; n];
+    let mut wi = vec![0.0; n];
+    let mut anorm = 0.0;
+    for i in 0..n {
+        for j in i.saturating_sub(1)..n {
+            anorm += a[at(i, j)].abs();
+        }
+    }
+    let mut nn = n as isize - 1;
+    let mut t = 0.0;
+    while nn >= 0 {
+        let mut its = 0;
+        loop {
+            let un = nn as usize;
+            // A negligible subdiagonal entry splits the window.
+            let mut l = un;
+            while l >= 1 {
+                let mut s = a[at(l - 1, l - 1)].abs() + a[at(l, l)].abs();
+                if s == 0.0 {
+                    s = anorm;
+                }
+                if a[at(l, l - 1)].abs() <= f64::EPSILON * s {
+                    a[at(l, l - 1)] = 0.0;
+                    break;
+                }
+                l -= 1;
+            }
+            let mut x = a[at(un, un)];
+            if l == un {
+                wr[un] = x + t;
+                wi[un] = 0.0;
+                nn -= 1;
+                break;
+            }
+            let mut y = a[at(un - 1, un - 1)];
+            let mut w = a[at(un, un - 1)] * a[at(un - 1, un)];
+            if l == un - 1 {
+                let p = 0.5 * (y - x);
+                let q = p * p + w;
+                let mut z = q.abs().sqrt();
+                x += t;
+                if q >= 0.0 {
+                    z = p + sign(z, p);
+                    wr[un - 1] = x + z;
+                    wr[un] = if z != 0.0 { x - w / z } else { x + z };
+                    wi[un - 1] = 0.0;
+                    wi[un] = 0.0;
+                } else {
+                    wr[un - 1] = x + p;
+                    wr[un] = x + p;
+                    wi[un - 1] = -z;
+                    wi[un] = z;
+                }
+                nn -= 2;
+                break;
+            }
+            if its == 60 {
+                return None;
+            }
+            if its % 10 == 0 && its > 0 {
+                // Exceptional shift.
+                t += x;
+                for i in 0..=un {
+                    a[at(i, i)] -= x;
+                }
+                let s = a[at(un, un - 1)].abs() + a[at(un - 1, un - 2)].abs();
+                x = 0.75 * s;
+                y = x;
+                w = -0.4375 * s * s;
+            }
+            its += 1;
+            // Two consecutive small subdiagonal entries: where the double step starts.
+            let mut m = un - 2;
+            let (mut p, mut q, mut r);
+            loop {
+                let z = a[at(m, m)];
+                let rr = x - z;
+                let ss = y - z;
+                p = (rr * ss - w) / a[at(m + 1, m)] + a[at(m, m + 1)];
+                q = a[at(m + 1, m + 1)] - z - rr - ss;
+                r = a[at(m + 2, m + 1)];
+                let s = p.abs() + q.abs() + r.abs();
+                p /= s;
+                q /= s;
+                r /= s;
+                if m == l {
+                    break;
+                }
+                let u = a[at(m, m - 1)].abs() * (q.abs() + r.abs());
+                let v = p.abs() * (a[at(m - 1, m - 1)].abs() + z.abs() + a[at(m + 1, m + 1)].abs());
+                if u <= f64::EPSILON * v {
+                    break;
+                }
+                m -= 1;
+            }
+            for i in m + 2..=un {
+                a[at(i, i - 2)] = 0.0;
+                if i != m + 2 {
+                    a[at(i, i - 3)] = 0.0;
+                }
+            }
+            for k in m..un {
+                if k != m {
+                    p = a[at(k, k - 1)];
+                    q = a[at(k + 1, k - 1)];
+                    r = if k != un - 1 {
+                        a[at(k + 2, k - 1)]
+                    } else {
+                        0.0
+                    };
+                    x = p.abs() + q.abs() + r.abs();
+                    if x != 0.0 {
+                        p /= x;
+                        q /= x;
+                        r /= x;
+                    }
+                }
+                let s = sign((p * p + q * q + r * r).sqrt(), p);
+                if s == 0.0 {
+                    continue;
+                }
+                if k == m {
+                    if l != m {
+                        a[at(k, k - 1)] = -a[at(k, k - 1)];
+                    }
+                } else {
+                    a[at(k, k - 1)] = -s * x;
+                }
+                p += s;
+                x = p / s;
+                y = q / s;
+                let z = r / s;
+                q /= p;
+                r /= p;
+                for j in k..=un {
+                    let mut pp = a[at(k, j)] + q * a[at(k + 1, j)];
+                    if k != un - 1 {
+                        pp += r * a[at(k + 2, j)];
+                        a[at(k + 2, j)] -= pp * z;
+                    }
+                    a[at(k + 1, j)] -= pp * y;
+                    a[at(k, j)] -= pp * x;
+                }
+                let mmin = un.min(k + 3);
+                for i in l..=mmin {
+                    let mut pp = x * a[at(i, k)] + y * a[at(i, k + 1)];
+                    if k != un - 1 {
+                        pp += z * a[at(i, k + 2)];
+                        a[at(i, k + 2)] -= pp * r;
+                    }
+                    a[at(i, k + 1)] -= pp * q;
+                    a[at(i, k)] -= pp;
+                }
+            }
+        }
+    }
+    let out: Vec<c64> = wr
+        .into_iter()
+        .zip(wi)
+        .map(|(r, i)| c64::new(r, i))
+        .collect();
+    out.iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+        .then_some(out)
 }
 
 /// Orthonormal vectors spanning the eigenspace of the `count`-fold eigenvalue θ of the small
@@ -1106,4 +1298,50 @@ fn left_vectors(
         start = end;
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Hessenberg QR gives the eigenvalues faer's general eigensolver gives (to rounding
+    /// relative to the largest), on a nonsymmetric Hessenberg matrix with real and complex
+    /// eigenvalues, a zero subdiagonal entry (a split) and a repeated pair.
+    #[test]
+    fn hessenberg_qr_matches_general_eigensolver() {
+        let n = 40;
+        let mut h = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i <= j + 1 {
+                pseudo(i * n + j, 7) + if i == j { 0.1 * i as f64 } else { 0.0 }
+            } else {
+                0.0
+            }
+        });
+        h[(20, 19)] = 0.0;
+        // A block repeated on the diagonal, decoupled below: a double complex pair.
+        for (i, j, v) in [(30, 30, 1.0), (30, 31, 2.0), (31, 30, -2.0), (31, 31, 1.0)] {
+            h[(i, j)] = v;
+            h[(i + 2, j + 2)] = v;
+        }
+        h[(32, 31)] = 0.0;
+        let (reference, _) = small_eigen(&h, false).expect("faer converges");
+        let mut a: Vec<f64> = (0..n * n).map(|p| h[(p / n, p % n)]).collect();
+        let ours = hessenberg_eigenvalues(&mut a, n).expect("QR converges");
+        assert_eq!(ours.len(), n);
+        let big = reference.iter().map(|z| z.norm()).fold(0.0, f64::max);
+        // Each value of either list has its counterpart in the other (counting multiplicity:
+        // each match is used once).
+        let mut used = vec![false; n];
+        for r in &reference {
+            let (at, d) = ours
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !used[*i])
+                .map(|(i, o)| (i, (r - o).norm()))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .expect("one left");
+            used[at] = true;
+            assert!(d < 1e-10 * big, "{r}: nearest of ours is {d:.1e} away");
+        }
+    }
 }
