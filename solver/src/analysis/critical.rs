@@ -131,9 +131,14 @@ fn real_form_roots(
     // negative roots come too: start with twice the count and double until enough.
     let mut nev = (2 * count + 4).min(2 * nb);
     loop {
+        // One start vector: the real form repeats every real root, and one vector of each
+        // such pair is all that is wanted (the loop below drops dependent copies anyway); a
+        // single-vector Krylov space converges in fewer dimensions and keeps the projected
+        // matrix Hessenberg, whose eigenvalues are cheaper.
         let opts = eigen::SparseOptions {
             nev,
             left: false,
+            block: 1,
             ..Default::default()
         };
         let pairs = eigen::sparse_eigenpairs(&m2, &c2, &k2, scale, &opts, Some(&pattern), None)?;

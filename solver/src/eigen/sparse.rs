@@ -36,6 +36,9 @@ pub struct SparseOptions {
     /// tolerance of 1e-12 was met only by the noise dipping under it, after thick restarts);
     /// the eigenvalues still agree with the dense solver's to 1e-9.
     pub tol: f64,
+    /// Start vectors (the block size of the Krylov process); 0: two, or one when a warm start
+    /// shows no close eigenvalues. One finds a single vector of a repeated eigenvalue's space.
+    pub block: usize,
     /// Whether to compute left eigenvectors (otherwise `left` is empty and the right vectors
     /// are only normalised).
     pub left: bool,
@@ -47,6 +50,7 @@ impl Default for SparseOptions {
             nev: 12,
             shift: -1e-3,
             tol: 1e-11,
+            block: 0,
             left: true,
         }
     }
@@ -1150,7 +1154,9 @@ pub fn sparse_eigenpairs(
     // An isotropic rotor has every eigenvalue twice: a block of two start vectors, unless the
     // previous speed showed every eigenvalue well apart (a single vector then needs a smaller
     // space for the same accuracy).
-    let block = if warm.is_some_and(|w| w.lambda.len() == w.right.len() && !w.has_close_pair()) {
+    let block = if opts.block > 0 {
+        opts.block
+    } else if warm.is_some_and(|w| w.lambda.len() == w.right.len() && !w.has_close_pair()) {
         1
     } else {
         2
