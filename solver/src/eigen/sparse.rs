@@ -323,27 +323,65 @@ struct Arnoldi {
     k: usize,
 }
 
+/// Rows of the basis taken at a time by the fused pass of [`orthogonalise`] (a block of
+/// 256 rows of a 120-column basis stays in a 256 KiB cache).
+const ORTH_ROWS: usize = 256;
+
 /// Classical Gram–Schmidt, twice, against the first `nv` columns of `v`; the coefficients are
 /// added to `coef`. Returns ‖w‖ after orthogonalisation.
+///
+/// On large models the basis does not fit in cache and the passes over it set the time. The
+/// first pass's update w −= V h and the second pass's projection Vᵀw are fused, block of rows
+/// by block of rows (each block of w is final once its update is done): three passes over V
+/// instead of four.
 fn orthogonalise(v: &Mat<f64>, nv: usize, w: &mut Col<f64>, coef: &mut Col<f64>) -> f64 {
-    if nv > 0 {
-        let basis = v.subcols(0, nv);
-        let mut norm = col_norm(w);
-        // Twice is enough (Kahan–Parlett); the second pass only when the first cancelled much
-        // of the vector (the DGKS criterion).
-        for _ in 0..2 {
-            let h = basis.transpose() * &*w;
-            *w -= basis * &h;
-            let mut c = coef.subrows_mut(0, nv);
-            c += &h;
-            let after = col_norm(w);
-            if after > 0.7 * norm {
-                return after;
-            }
-            norm = after;
-        }
-        return norm;
+    use faer::linalg::matmul::matmul;
+    use faer::reborrow::{Reborrow, ReborrowMut};
+    use faer::{Accum, Par};
+    if nv == 0 {
+        return col_norm(w);
     }
+    let basis = v.subcols(0, nv);
+    let len = basis.nrows();
+    let norm = col_norm(w);
+    let h = basis.transpose() * &*w;
+    let mut h2 = Col::<f64>::zeros(nv);
+    let mut r0 = 0;
+    while r0 < len {
+        let rows = ORTH_ROWS.min(len - r0);
+        let vb = basis.subrows(r0, rows);
+        let mut wb = w.subrows_mut(r0, rows);
+        matmul(
+            wb.rb_mut().as_mat_mut(),
+            Accum::Add,
+            vb,
+            h.as_mat(),
+            -1.0,
+            Par::Seq,
+        );
+        matmul(
+            h2.as_mat_mut(),
+            Accum::Add,
+            vb.transpose(),
+            wb.rb().as_mat(),
+            1.0,
+            Par::Seq,
+        );
+        r0 += rows;
+    }
+    {
+        let mut c = coef.subrows_mut(0, nv);
+        c += &h;
+    }
+    let after = col_norm(w);
+    // Twice is enough (Kahan–Parlett); the second pass only when the first cancelled much of
+    // the vector (the DGKS criterion).
+    if after > 0.7 * norm {
+        return after;
+    }
+    *w -= basis * &h2;
+    let mut c = coef.subrows_mut(0, nv);
+    c += &h2;
     col_norm(w)
 }
 
