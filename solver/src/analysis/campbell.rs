@@ -287,24 +287,22 @@ pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<
     let bb_a = bphi(mb, a);
     let ab = cross(&a.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &ba_b);
     let ba = cross(&b.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &bb_a);
-    let da: Vec<f64> = if same_m {
-        (0..a.len())
-            .map(|i| inner(&a[i].left, &bb_a[i]).norm())
-            .collect()
-    } else {
-        a.iter()
-            .map(|m| inner(&m.left, &apply_b(ma, &m.right)).norm())
-            .collect()
-    };
-    let db: Vec<f64> = if same_m {
-        (0..b.len())
-            .map(|j| inner(&b[j].left, &ba_b[j]).norm())
-            .collect()
-    } else {
-        b.iter()
-            .map(|m| inner(&m.left, &apply_b(mb, &m.right)).norm())
+    // |ψᴴBφ| of each mode with its own speed's B (`bphi` holds B·φ at the other speed's).
+    let own = |modes: &[Mode], bphi: &[Vec<c64>], m: &Sparse| -> Vec<f64> {
+        modes
+            .iter()
+            .zip(bphi)
+            .map(|(md, bp)| {
+                if same_m {
+                    inner(&md.left, bp).norm()
+                } else {
+                    inner(&md.left, &apply_b(m, &md.right)).norm()
+                }
+            })
             .collect()
     };
+    let da = own(a, &bb_a, ma);
+    let db = own(b, &ba_b, mb);
     (0..a.len())
         .map(|i| {
             (0..b.len())
