@@ -1427,6 +1427,9 @@ impl WhirlApp {
     }
 
     fn analysis_settings(&mut self, ui: &mut Ui) {
+        // Every field gets an accessible name: the label beside it in the grid is a separate
+        // widget, and screen readers (and egui_kittest's accessibility check) need the name on
+        // the field itself.
         ui.heading("Analysis");
         let u = self.unit;
         let mut top = u.from_rad_s(self.settings.speeds.last().copied().unwrap_or(0.0));
@@ -1436,18 +1439,30 @@ impl WhirlApp {
         let mut orders: Option<Vec<f64>> = None;
         egui::Grid::new("analysis").show(ui, |ui| {
             ui.label("Top speed");
-            ui.add(
-                egui::DragValue::new(&mut top)
-                    .speed(10.0)
-                    .range(1.0..=1e7)
-                    .suffix(format!(" {}", unit_label(u))),
+            named(
+                ui.add(
+                    egui::DragValue::new(&mut top)
+                        .speed(10.0)
+                        .range(1.0..=1e7)
+                        .suffix(format!(" {}", unit_label(u))),
+                ),
+                egui::Role::SpinButton,
+                "top speed",
             );
             ui.end_row();
             ui.label("Speeds");
-            ui.add(egui::DragValue::new(&mut n).range(2..=2001).speed(0.5));
+            named(
+                ui.add(egui::DragValue::new(&mut n).range(2..=2001).speed(0.5)),
+                egui::Role::SpinButton,
+                "speed count",
+            );
             ui.end_row();
             ui.label("Tracked modes");
-            ui.add(egui::DragValue::new(&mut modes).range(1..=60).speed(0.2));
+            named(
+                ui.add(egui::DragValue::new(&mut modes).range(1..=60).speed(0.2)),
+                egui::Role::SpinButton,
+                "tracked modes",
+            );
             ui.end_row();
             ui.label("Orders");
             let r = ui
@@ -1455,6 +1470,7 @@ impl WhirlApp {
                 .on_hover_text(
                     "Excitation orders of the order lines and critical speeds, e.g. 1, 2, 0.5",
                 );
+            named(r.clone(), egui::Role::TextInput, "orders");
             if r.changed() {
                 let parsed: Result<Vec<f64>, _> = self
                     .orders_text
@@ -1475,16 +1491,28 @@ impl WhirlApp {
             ui.label("Operating range");
             ui.horizontal(|ui| {
                 let mut on = self.operating.is_some();
-                ui.checkbox(&mut on, "");
+                named(
+                    ui.checkbox(&mut on, ""),
+                    egui::Role::CheckBox,
+                    "operating range",
+                );
                 if on {
                     let t = self.settings.speeds.last().copied().unwrap_or(1.0);
                     let (a, b) = self.operating.unwrap_or((0.6 * t, 0.8 * t));
                     let (mut au, mut bu) = (u.from_rad_s(a), u.from_rad_s(b));
-                    ui.add(egui::DragValue::new(&mut au).speed(10.0));
-                    ui.add(
-                        egui::DragValue::new(&mut bu)
-                            .speed(10.0)
-                            .suffix(format!(" {}", unit_label(u))),
+                    named(
+                        ui.add(egui::DragValue::new(&mut au).speed(10.0)),
+                        egui::Role::SpinButton,
+                        "operating range from",
+                    );
+                    named(
+                        ui.add(
+                            egui::DragValue::new(&mut bu)
+                                .speed(10.0)
+                                .suffix(format!(" {}", unit_label(u))),
+                        ),
+                        egui::Role::SpinButton,
+                        "operating range to",
                     );
                     self.operating = Some((u.to_rad_s(au), u.to_rad_s(bu)));
                 } else {
@@ -1532,7 +1560,7 @@ impl WhirlApp {
                         .collect()
                 })
                 .unwrap_or_default();
-            egui::ComboBox::from_id_salt("mode select")
+            let combo = egui::ComboBox::from_id_salt("mode select")
                 .selected_text(label)
                 .width(220.0)
                 .show_ui(ui, |ui| {
@@ -1543,6 +1571,7 @@ impl WhirlApp {
                         }
                     }
                 });
+            named(combo.response, egui::Role::ComboBox, "mode to animate");
             let play = if self.anim.playing { "Pause" } else { "Play" };
             if ui
                 .button(play)
@@ -2018,4 +2047,10 @@ pub fn run_window(doc: Document, path: Option<PathBuf>) -> Result<(), String> {
         }),
     )
     .map_err(|e| e.to_string())
+}
+
+/// Gives a widget whose visible label is a separate widget its accessible name.
+pub(crate) fn named(r: egui::Response, role: egui::Role, name: &str) -> egui::Response {
+    r.widget_info(|| egui::WidgetInfo::labeled(role, true, name));
+    r
 }

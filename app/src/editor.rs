@@ -70,7 +70,11 @@ impl Editor<'_> {
         }
         ui.horizontal(|ui| {
             ui.label("Title");
-            ui.text_edit_singleline(&mut doc.title);
+            crate::app::named(
+                ui.text_edit_singleline(&mut doc.title),
+                egui::Role::TextInput,
+                "title",
+            );
         });
         egui::CollapsingHeader::new("Rotors")
             .default_open(true)
@@ -221,7 +225,11 @@ impl Editor<'_> {
                 );
                 let label = format!("crack {i} angle");
                 self.number(ui, &mut c.angle_deg, "°", &format!("{p}.angle_deg"), &label);
-                ui.checkbox(&mut c.breathing, "");
+                crate::app::named(
+                    ui.checkbox(&mut c.breathing, ""),
+                    egui::Role::CheckBox,
+                    &format!("crack {i} breathing"),
+                );
                 if ui.small_button("del").clicked() {
                     remove = Some(i);
                 }
@@ -355,7 +363,11 @@ impl Editor<'_> {
                             &format!("station {i} ID"),
                         );
                         let mut n = s.n.unwrap_or(1);
-                        ui.add(DragValue::new(&mut n).range(1..=200).speed(0.1));
+                        crate::app::named(
+                            ui.add(DragValue::new(&mut n).range(1..=200).speed(0.1)),
+                            egui::Role::SpinButton,
+                            &format!("station {i} elements"),
+                        );
                         if n != s.n.unwrap_or(1) {
                             s.n = Some(n);
                         }
