@@ -172,7 +172,8 @@ impl<T: Scalar> BandLu<T> {
     }
 
     /// Factorises the matrix whose entries `entries(push)` reports as (row, col, value) in
-    /// the plan's numbering; None when a pivot vanishes (the matrix is singular).
+    /// the original numbering (repeated positions add up); None when a pivot vanishes (the
+    /// matrix is singular) or an entry lies outside the plan's band.
     pub fn factor(
         plan: &BandPlan,
         entries: impl FnOnce(&mut dyn FnMut(usize, usize, T)),
@@ -188,11 +189,20 @@ impl<T: Scalar> BandLu<T> {
             ab: vec![T::default(); ld * n],
             piv: vec![0; n],
         };
+        let mut outside = false;
         entries(&mut |i, j, v| {
-            let p = f.at(plan.at[i], plan.at[j]);
+            let (r, c) = (plan.at[i], plan.at[j]);
+            if r > c + kl || c > r + ku {
+                outside = true;
+                return;
+            }
+            let p = f.at(r, c);
             let cur = f.ab[p];
             f.ab[p] = cur + v;
         });
+        if outside {
+            return None;
+        }
         let zero = T::default();
         let mut ju = 0usize;
         for j in 0..n {
@@ -365,5 +375,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// An entry outside the plan's band is refused (None), not written into a neighbour's slot.
+    #[test]
+    fn entry_outside_the_band_is_refused() {
+        // A tridiagonal pattern of 5: kl = ku = 1.
+        let col_ptr = [0, 2, 5, 8, 11, 13];
+        let row_idx = [0, 1, 0, 1, 2, 1, 2, 3, 2, 3, 4, 3, 4];
+        let plan = BandPlan::new(&col_ptr, &row_idx);
+        assert_eq!((plan.kl, plan.ku), (1, 1));
+        let lu = BandLu::<f64>::factor(&plan, |push| {
+            for i in 0..5 {
+                push(i, i, 4.0);
+            }
+            push(0, 4, 1.0);
+        });
+        assert!(lu.is_none());
     }
 }

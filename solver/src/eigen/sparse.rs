@@ -253,12 +253,19 @@ impl ShiftPattern {
         let Some(plan) = &self.band else {
             return self.factor(parts).map(|lu| Factor::Sparse(Box::new(lu)));
         };
-        let q = self.combine(parts).ok_or(EigenError::NoConvergence)?;
-        let (cp, ri, v) = (q.col_ptr(), q.row_idx(), q.val());
+        let n = plan.order.len();
+        if parts.iter().any(|(a, _)| a.nrows() != n || a.ncols() != n) {
+            return Err(EigenError::NoConvergence);
+        }
+        // Straight into the band: no combined sparse matrix in between. (Callers factorise only
+        // matrices the pattern covers; an entry outside the band would make this an error.)
         BandLu::factor(plan, |push| {
-            for j in 0..cp.len() - 1 {
-                for p in cp[j]..cp[j + 1] {
-                    push(ri[p], j, v[p]);
+            for (a, w) in parts {
+                let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+                for j in 0..n {
+                    for p in cp[j]..cp[j + 1] {
+                        push(ri[p], j, *w * v[p]);
+                    }
                 }
             }
         })
@@ -1095,9 +1102,9 @@ impl WarmStart {
     }
 }
 
-/// Grows `kr` until `done` accepts its Ritz candidates (checked first at `first`, then every
-/// few steps) or the space is exhausted; returns the last Ritz pairs, their candidates and
-/// whether they were accepted. `count` Ritz pairs are formed at each check (enough for the
+/// Grows `kr` until its worst wanted residual relative to the tolerance (`worst`) is at most
+/// 1 (checked first at `first`, then every few steps) or the space is exhausted; returns the
+/// last Ritz pairs, their candidates, that worst ratio and whether they were accepted. `count` Ritz pairs are formed at each check (enough for the
 /// wanted modes and for what a thick restart keeps).
 fn converge(
     kr: &mut Arnoldi,
@@ -1106,7 +1113,7 @@ fn converge(
     (count, keep): (usize, usize),
     shift: f64,
     worst: &mut dyn FnMut(&[Cand]) -> f64,
-) -> (Vec<Ritz>, Vec<Cand>, f64) {
+) -> (Vec<Ritz>, Vec<Cand>, f64, bool) {
     let cap = kr.v.ncols();
     let mut dim = first.min(cap);
     let mut restarts = 0;
@@ -1116,16 +1123,16 @@ fn converge(
         let cands = candidates(&ritz, shift);
         let w = worst(&cands);
         if w <= 1.0 || kr.k >= kr.nv {
-            return (ritz, cands, w);
+            return (ritz, cands, w, w <= 1.0);
         }
         // Within a decade of the tolerance at the full dimension, the residual is at its
         // rounding floor (a few 1e-12 on large models): a restart would not lower it.
         if kr.k >= cap && w <= NEAR_FLOOR {
-            return (ritz, cands, 1.0);
+            return (ritz, cands, w, true);
         }
         if kr.k >= cap {
             if restarts >= MAX_RESTARTS || !kr.restart(&ritz, keep) {
-                return (ritz, cands, w);
+                return (ritz, cands, w, false);
             }
             restarts += 1;
             dim = cap;
@@ -1209,7 +1216,7 @@ pub fn sparse_eigenpairs(
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
     let mut right = Arnoldi::new(len, cap, &starts);
     let tol = opts.tol;
-    let (ritz, cands, worst) = converge(
+    let (ritz, cands, worst, ok) = converge(
         &mut right,
         &mut op,
         first,
@@ -1225,7 +1232,6 @@ pub fn sparse_eigenpairs(
                 .fold(0.0, f64::max)
         },
     );
-    let ok = worst <= 1.0;
     // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
     // fewer than `nev` when M is singular and the problem small.
     let exhausted = right.k >= right.nv || right.k >= len;
