@@ -212,6 +212,66 @@ impl Default for CriticalOptions {
 /// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
 /// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
 /// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
+/// Largest block solved densely by [`undamped_roots`] (its cost grows as n³).
+const DENSE_UNDAMPED_DOFS: usize = 400;
+
+/// The roots Ω = ω/n of an undamped block with symmetric K and positive definite M (a shaft's
+/// axial or torsional chain, which no rotor term reaches): K φ = ω²Mφ by a Cholesky factor
+/// M = LLᵀ and the symmetric eigenproblem of L⁻¹KL⁻ᵀ, far cheaper than a Krylov process on the
+/// state pencil for such a small block. The `count` lowest elastic ones and every rigid one
+/// (ω ≈ 0, which the caller drops), shapes real. None when the block is not of that kind.
+fn undamped_roots(
+    m: &Sparse,
+    c: &Sparse,
+    k: &Sparse,
+    order: f64,
+    count: usize,
+) -> Option<Vec<(c64, Vec<c64>)>> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let nb = m.nrows();
+    if nb > DENSE_UNDAMPED_DOFS || c.val().iter().any(|v| *v != 0.0) {
+        return None;
+    }
+    let (md, mut kd) = (m.to_dense(), k.to_dense());
+    let symmetric = |a: &Mat<f64>| {
+        let big = a.norm_max();
+        (0..nb).all(|j| (0..j).all(|i| (a[(i, j)] - a[(j, i)]).abs() <= 1e-13 * big))
+    };
+    if !symmetric(&md) || !symmetric(&kd) {
+        return None;
+    }
+    let llt = md.llt(faer::Side::Lower).ok()?;
+    let l = llt.L();
+    let par = faer::Par::Seq;
+    // A = L⁻¹ K L⁻ᵀ: L⁻¹K, transposed (K is symmetric), then L⁻¹ again.
+    solve_lower_triangular_in_place(l, kd.as_mut(), par);
+    let mut a = kd.transpose().to_owned();
+    solve_lower_triangular_in_place(l, a.as_mut(), par);
+    let a = Mat::<f64>::from_fn(nb, nb, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    let eig = a.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let mut shapes = eig.U().to_owned();
+    solve_upper_triangular_in_place(l.transpose(), shapes.as_mut(), par);
+    let w2 = eig.S().column_vector();
+    // Eigenvalues come in ascending order; rounding can leave a rigid one slightly negative.
+    let rigid = 1e-12 * (0..nb).map(|i| w2[i].abs()).fold(0.0, f64::max);
+    let mut elastic = 0;
+    let mut out = Vec::new();
+    for j in 0..nb {
+        let omega = w2[j].max(0.0).sqrt();
+        if w2[j] > rigid {
+            if elastic == count {
+                break;
+            }
+            elastic += 1;
+        }
+        let q = (0..nb).map(|i| c64::new(shapes[(i, j)], 0.0)).collect();
+        out.push((c64::new(omega / order, 0.0), q));
+    }
+    Some(out)
+}
+
 fn synchronous_roots_sparse(
     system: &System,
     order: f64,
@@ -259,17 +319,21 @@ fn synchronous_roots_sparse(
         let found: Vec<(c64, Vec<c64>)> = if !speed_terms {
             // No rotor term reaches this block: P(Ω) = Q(inΩ), so the roots are the block's
             // own modes, Ω = −iλ/n, those with Im λ ≥ 0 the positive ones.
-            let scale = eigen::sparse_frequency_scale(&m, &k);
-            let opts = eigen::SparseOptions {
-                nev: count.min(nb),
-                left: false,
-                ..Default::default()
-            };
-            let i = c64::new(0.0, 1.0);
-            eigen::sparse_eigenpairs(&m, &c, &k, scale, &opts, None, None)?
-                .into_iter()
-                .map(|p| (-i * p.lambda / order, p.right[..nb].to_vec()))
-                .collect()
+            if let Some(roots) = undamped_roots(&m, &c, &k, order, count) {
+                roots
+            } else {
+                let scale = eigen::sparse_frequency_scale(&m, &k);
+                let opts = eigen::SparseOptions {
+                    nev: count.min(nb),
+                    left: false,
+                    ..Default::default()
+                };
+                let i = c64::new(0.0, 1.0);
+                eigen::sparse_eigenpairs(&m, &c, &k, scale, &opts, None, None)?
+                    .into_iter()
+                    .map(|p| (-i * p.lambda / order, p.right[..nb].to_vec()))
+                    .collect()
+            }
         } else {
             real_form_roots(nb, [&a2r, &a2i, &a1r, &a1i, &a0r], count)?
         };

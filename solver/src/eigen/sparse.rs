@@ -451,21 +451,18 @@ impl Arnoldi {
         }
     }
 
-    /// The `count` Ritz pairs (θ, y, residual) of largest |θ| among those with Im θ ≤ 0 (one of
-    /// each conjugate pair), by decreasing |θ|, with ‖y‖ = 1; `rigid` more are added for every
-    /// θ beyond `rigid_theta` (rigid-body modes, which the caller drops). The residual
-    /// ‖T x − θ x‖ of x = V y follows from the Arnoldi relation.
+    /// The `count` Ritz values of largest |θ| among those with Im θ ≤ 0 (one of each conjugate
+    /// pair), by decreasing |θ|; `rigid` more are added for every θ beyond `rigid_theta`
+    /// (rigid-body modes, which the caller drops). Their vectors and residuals are formed on
+    /// demand ([`Ritzes::pair`]): a failed convergence check needs only the slowest one.
     ///
     /// The projected matrix H_k is block upper Hessenberg (lower bandwidth = the block size)
     /// until a thick restart fills its leading block. While it is banded, only its eigenvalues
-    /// come from QR, and the few wanted vectors from inverse iteration on H_k − θI, which
-    /// costs O(k²) each with the band: at k = 80 that halves the cost of the projected problem,
-    /// the largest single item of a sweep.
-    fn ritz(&self, count: usize, rigid_theta: f64) -> Vec<Ritz> {
+    /// come from QR, and the wanted vectors from inverse iteration on H_k − θI, which costs
+    /// O(k²) each with the band: at k = 80 that halves the cost of the projected problem, the
+    /// largest single item of a sweep.
+    fn ritz(&self, count: usize, rigid_theta: f64) -> Ritzes {
         let k = self.k;
-        if k == 0 {
-            return Vec::new();
-        }
         let hk = self.h.submatrix(0, 0, k, k).to_owned();
         let band = (0..k)
             .map(|j| {
@@ -489,11 +486,21 @@ impl Arnoldi {
                 hessenberg_eigenvalues(&mut a, k)
             })
             .flatten();
+        let empty = Ritzes {
+            hk: Mat::zeros(0, 0),
+            band: 0,
+            theta: Vec::new(),
+            u: None,
+            pairs: Vec::new(),
+        };
+        if k == 0 {
+            return empty;
+        }
         let Some((theta, u)) = quick
             .map(|t| (t, None))
             .or_else(|| small_eigen(&hk, !banded))
         else {
-            return Vec::new();
+            return empty;
         };
         let mut order: Vec<usize> = (0..k).filter(|&c| theta[c].im <= 0.0).collect();
         order.sort_by(|&a, &b| theta[b].norm().total_cmp(&theta[a].norm()));
@@ -510,92 +517,71 @@ impl Arnoldi {
             take += 1;
         }
         order.truncate(take);
-        let mut ys: Vec<Vec<c64>> = order
-            .iter()
-            .map(|&c| match &u {
-                Some(u) => {
-                    let y: Vec<c64> = u.col(c).iter().copied().collect();
-                    let ny = super::vec_norm(&y).max(1e-300);
-                    y.iter().map(|z| *z / ny).collect()
-                }
-                None => Vec::new(),
+        // QR's eigenvectors (when it formed them) in the taken order.
+        let u = u.map(|u| {
+            Mat::<c64>::from_fn(k, order.len(), |i, j| {
+                let c = u.col(order[j]);
+                let ny = c
+                    .iter()
+                    .map(|z| z.norm_sqr())
+                    .sum::<f64>()
+                    .sqrt()
+                    .max(1e-300);
+                c[i] / ny
             })
-            .collect();
-        // Repeated Ritz values (an isotropic rotor at rest): the eigenvectors QR returns for
-        // them need not span the eigenspace, so clusters always take block inverse iteration
-        // on H_k − θI, which gives an orthonormal basis of it; with a banded H_k every value
-        // does (a cluster of one).
-        let mut done = vec![false; order.len()];
-        for a in 0..order.len() {
-            if done[a] {
-                continue;
-            }
-            let ta = theta[order[a]];
-            let group: Vec<usize> = (a..order.len())
-                .filter(|&b| !done[b] && (theta[order[b]] - ta).norm() <= 1e-10 * ta.norm())
-                .collect();
-            for &b in &group {
-                done[b] = true;
-            }
-            if group.len() < 2 && !banded {
-                continue;
-            }
-            let y = inverse_iteration(&hk, ta, group.len(), band.max(1));
-            for (j, &b) in group.iter().enumerate() {
-                ys[b] = y.col(j).iter().copied().collect();
-            }
+        });
+        Ritzes {
+            hk,
+            band: if banded { band.max(1) } else { 0 },
+            theta: order.iter().map(|&c| theta[c]).collect(),
+            u,
+            pairs: vec![None; order.len()],
         }
-        order
-            .iter()
-            .zip(ys)
-            .map(|(&c, y)| {
-                // ‖Tx − θx‖² = ‖H_k y − θy‖² + ‖H_tail y‖². The first term is the small
-                // eigenproblem's rounding, about ε·‖H_k‖, which no larger space lowers (relative
-                // to a small θ it reaches a few 1e-13 on the benchmark rotors, and decided when
-                // a sweep stopped); in a cluster it measures the cluster's width. The second is
-                // the Krylov space's own residual: convergence is judged on it alone.
-                let mut r2 = 0.0;
-                for i in k..self.nv {
-                    let mut acc = c64::new(0.0, 0.0);
-                    for (j, yj) in y.iter().enumerate() {
-                        acc += *yj * self.h[(i, j)];
-                    }
-                    r2 += acc.norm_sqr();
-                }
-                Ritz {
-                    theta: theta[c],
-                    y,
-                    resid: r2.sqrt(),
-                }
-            })
-            .collect()
+    }
+
+    /// ‖H_tail y‖, the Krylov part of the residual of x = V y: ‖Tx − θx‖² = ‖H_k y − θy‖² +
+    /// ‖H_tail y‖². The first term is the small eigenproblem's rounding, about ε·‖H_k‖, which no
+    /// larger space lowers (relative to a small θ it reaches a few 1e-13 on the benchmark
+    /// rotors, and decided when a sweep stopped); in a cluster it measures the cluster's width.
+    /// The second is the Krylov space's own residual: convergence is judged on it alone.
+    fn tail_residual(&self, y: &[c64]) -> f64 {
+        let mut r2 = 0.0;
+        for i in self.k..self.nv {
+            let mut acc = c64::new(0.0, 0.0);
+            for (j, yj) in y.iter().enumerate() {
+                acc += *yj * self.h[(i, j)];
+            }
+            r2 += acc.norm_sqr();
+        }
+        r2.sqrt()
     }
 
     /// Thick restart: the basis shrinks to an orthonormal basis of the invariant subspace of
     /// H_k that belongs to the `keep` (or a few more, to finish a conjugate pair or cluster)
     /// Ritz values of largest |θ|, plus the unapplied tail; the Arnoldi relation carries over
     /// with H = [[UᵀH_kU], [H_tail U]]. Returns false when nothing would be gained.
-    fn restart(&mut self, ritz: &[Ritz], keep: usize) -> bool {
+    fn restart(&mut self, ritz: &mut Ritzes, keep: usize) -> bool {
         let (k, nv) = (self.k, self.nv);
         let tail = nv - k;
-        if ritz.is_empty() || tail == 0 {
+        if ritz.len() == 0 || tail == 0 {
             return false;
         }
         // `ritz` is sorted by decreasing |θ| and holds one of each conjugate pair, whose real
         // and imaginary parts span the pair's real invariant subspace.
         let mut u: Vec<Vec<f64>> = Vec::new();
         let mut last = f64::NAN;
-        for r in ritz {
-            let t = r.theta.norm();
+        for a in 0..ritz.len() {
+            let t = ritz.theta[a].norm();
             if u.len() >= keep && (t - last).abs() > 1e-10 * t {
                 break;
             }
             last = t;
+            let y = ritz.pair(self, a).0.to_vec();
             for part in 0..2 {
-                let mut z: Vec<f64> =
-                    r.y.iter()
-                        .map(|c| if part == 0 { c.re } else { c.im })
-                        .collect();
+                let mut z: Vec<f64> = y
+                    .iter()
+                    .map(|c| if part == 0 { c.re } else { c.im })
+                    .collect();
                 let before = z.iter().map(|x| x * x).sum::<f64>().sqrt();
                 for _ in 0..2 {
                     for q in &u {
@@ -994,11 +980,52 @@ fn inverse_iteration(h: &Mat<f64>, theta: c64, count: usize, band: usize) -> Mat
     y
 }
 
-/// A Ritz pair of the projected matrix: θ, y (‖y‖ = 1) and the residual ‖T V y − θ V y‖.
-struct Ritz {
-    theta: c64,
-    y: Vec<c64>,
-    resid: f64,
+/// The Ritz values of the projected matrix taken by [`Arnoldi::ritz`] (by decreasing |θ|), with
+/// their vectors y (‖y‖ = 1) and residuals ‖T V y − θ V y‖ formed when first asked for.
+struct Ritzes {
+    hk: Mat<f64>,
+    /// Lower bandwidth of `hk` for inverse iteration; 0 when QR's vectors `u` are used instead.
+    band: usize,
+    theta: Vec<c64>,
+    u: Option<Mat<c64>>,
+    pairs: Vec<Option<(Vec<c64>, f64)>>,
+}
+
+impl Ritzes {
+    fn len(&self) -> usize {
+        self.theta.len()
+    }
+
+    /// The vector and residual of Ritz value `a`.
+    ///
+    /// Repeated Ritz values (an isotropic rotor at rest): the eigenvectors QR returns for them
+    /// need not span the eigenspace, so clusters always take block inverse iteration on
+    /// H_k − θI, which gives an orthonormal basis of it; with a banded H_k every value does (a
+    /// cluster of one). The whole cluster is formed at once.
+    fn pair(&mut self, kr: &Arnoldi, a: usize) -> (&[c64], f64) {
+        if self.pairs[a].is_none() {
+            let ta = self.theta[a];
+            let close = |t: c64| (t - ta).norm() <= 1e-10 * ta.norm();
+            let group: Vec<usize> = (0..self.len())
+                .filter(|&b| self.pairs[b].is_none() && close(self.theta[b]))
+                .collect();
+            let ys: Vec<Vec<c64>> = match &self.u {
+                Some(u) if group.len() < 2 => vec![u.col(a).iter().copied().collect()],
+                _ => {
+                    let y = inverse_iteration(&self.hk, ta, group.len(), self.band.max(1));
+                    (0..group.len())
+                        .map(|j| y.col(j).iter().copied().collect())
+                        .collect()
+                }
+            };
+            for (&b, y) in group.iter().zip(ys) {
+                let resid = kr.tail_residual(&y);
+                self.pairs[b] = Some((y, resid));
+            }
+        }
+        let (y, r) = self.pairs[a].as_ref().expect("formed above");
+        (y, *r)
+    }
 }
 
 /// |θ| of a rigid-body mode (|λ̂| ≤ 1e-6) seen from the shift: larger than any elastic one.
@@ -1006,26 +1033,25 @@ fn rigid_theta(s: f64) -> f64 {
     1.0 / (s.abs() + 1e-6)
 }
 
-/// Eigenvalue candidates from Ritz pairs: λ̂ = σ + 1/θ, upper half plane, finite, not rigid.
+/// Eigenvalue candidates from Ritz values: λ̂ = σ + 1/θ, upper half plane, finite, not rigid.
 struct Cand {
     lambda: c64,
-    /// Index into the Ritz pairs.
+    /// Index into the Ritz values.
     at: usize,
-    resid: f64,
     theta: f64,
 }
 
-fn candidates(ritz: &[Ritz], s: f64) -> Vec<Cand> {
+fn candidates(ritz: &Ritzes, s: f64) -> Vec<Cand> {
     let rigid = 1e-6;
     let mut c: Vec<Cand> = ritz
+        .theta
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.theta.norm() > 0.0)
-        .map(|(at, r)| Cand {
-            lambda: c64::new(s, 0.0) + c64::new(1.0, 0.0) / r.theta,
+        .filter(|(_, t)| t.norm() > 0.0)
+        .map(|(at, t)| Cand {
+            lambda: c64::new(s, 0.0) + c64::new(1.0, 0.0) / *t,
             at,
-            resid: r.resid,
-            theta: r.theta.norm(),
+            theta: t.norm(),
         })
         .filter(|c| c.lambda.im >= -1e-9 * c.lambda.norm() && c.lambda.norm() > rigid)
         .collect();
@@ -1102,26 +1128,40 @@ impl WarmStart {
     }
 }
 
-/// Grows `kr` until its worst wanted residual relative to the tolerance (`worst`) is at most
-/// 1 (checked first at `first`, then every few steps) or the space is exhausted; returns the
-/// last Ritz pairs, their candidates, that worst ratio and whether they were accepted. `count` Ritz pairs are formed at each check (enough for the
-/// wanted modes and for what a thick restart keeps).
+/// Grows `kr` until the residuals of its `nev` wanted Ritz pairs are within `tol` of |θ|
+/// (checked first at `first`, then every few steps) or the space is exhausted; returns the last
+/// Ritz values, their candidates, the worst residual relative to the tolerance and whether they
+/// were accepted. `count` Ritz values are formed at each check (enough for the wanted modes and
+/// for what a thick restart keeps).
 fn converge(
     kr: &mut Arnoldi,
     op: &mut Operator,
     first: usize,
-    (count, keep): (usize, usize),
-    shift: f64,
-    worst: &mut dyn FnMut(&[Cand]) -> f64,
-) -> (Vec<Ritz>, Vec<Cand>, f64, bool) {
+    (nev, count, keep): (usize, usize, usize),
+    (shift, tol): (f64, f64),
+) -> (Ritzes, Vec<Cand>, f64, bool) {
     let cap = kr.v.ncols();
     let mut dim = first.min(cap);
     let mut restarts = 0;
     loop {
         kr.grow(op, dim);
-        let ritz = kr.ritz(count, rigid_theta(shift));
+        let mut ritz = kr.ritz(count, rigid_theta(shift));
         let cands = candidates(&ritz, shift);
-        let w = worst(&cands);
+        let at_end = kr.k >= kr.nv || kr.k >= cap;
+        let w = if cands.len() < nev {
+            f64::INFINITY
+        } else {
+            let mut ratio = |c: &Cand| ritz.pair(kr, c.at).1 / (tol * c.theta);
+            // The wanted value of smallest |θ| converges last: while it has not, the others
+            // are not formed (each costs an inverse iteration), and its ratio stands for the
+            // worst in choosing the next dimension. At the end of the space all are needed.
+            let slowest = ratio(&cands[nev - 1]);
+            if slowest > 1.0 && !at_end {
+                slowest
+            } else {
+                cands[..nev].iter().map(&mut ratio).fold(slowest, f64::max)
+            }
+        };
         if w <= 1.0 || kr.k >= kr.nv {
             return (ritz, cands, w, w <= 1.0);
         }
@@ -1131,7 +1171,7 @@ fn converge(
             return (ritz, cands, w, true);
         }
         if kr.k >= cap {
-            if restarts >= MAX_RESTARTS || !kr.restart(&ritz, keep) {
+            if restarts >= MAX_RESTARTS || !kr.restart(&mut ritz, keep) {
                 return (ritz, cands, w, false);
             }
             restarts += 1;
@@ -1215,22 +1255,12 @@ pub fn sparse_eigenpairs(
     };
     let starts = start_block(len, block, warm.map(|w| &w.right[..]));
     let mut right = Arnoldi::new(len, cap, &starts);
-    let tol = opts.tol;
-    let (ritz, cands, worst, ok) = converge(
+    let (mut ritz, cands, worst, ok) = converge(
         &mut right,
         &mut op,
         first,
-        (nev.max(keep / 2) + 4, keep),
-        s,
-        &mut |c: &[Cand]| {
-            if c.len() < nev {
-                return f64::INFINITY;
-            }
-            c[..nev]
-                .iter()
-                .map(|c| c.resid / (tol * c.theta))
-                .fold(0.0, f64::max)
-        },
+        (nev, nev.max(keep / 2) + 4, keep),
+        (s, opts.tol),
     );
     // An exhausted space (invariant, or all of it) holds every finite eigenvalue there is:
     // fewer than `nev` when M is singular and the problem small.
@@ -1240,7 +1270,10 @@ pub fn sparse_eigenpairs(
     }
     let wanted: Vec<Cand> = cands.into_iter().take(nev).collect();
     let lambdas: Vec<c64> = wanted.iter().map(|w| w.lambda).collect();
-    let ys: Vec<Vec<c64>> = wanted.iter().map(|w| ritz[w.at].y.clone()).collect();
+    let ys: Vec<Vec<c64>> = wanted
+        .iter()
+        .map(|w| ritz.pair(&right, w.at).0.to_vec())
+        .collect();
     let rights = right.vectors(&ys);
     if !opts.left {
         let pairs: Vec<StatePair> = wanted
