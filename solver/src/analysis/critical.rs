@@ -551,3 +551,60 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
         bearings,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sparse(n: usize, entries: &[(usize, usize, f64)]) -> Sparse {
+        let t: Vec<_> = entries
+            .iter()
+            .map(|&(i, j, v)| faer::sparse::Triplet::new(i, j, v))
+            .collect();
+        faer::sparse::SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    /// Two masses on two springs (ground–m₁–m₂): ω² are the roots of
+    /// m₁m₂ω⁴ − (m₁k₂ + m₂(k₁ + k₂))ω² + k₁k₂ = 0, and the shapes satisfy K φ = ω²Mφ. With a
+    /// consistent (non-diagonal) mass the Cholesky reduction is exercised too; order 2 halves the
+    /// speeds. A damped or unsymmetric block is refused.
+    #[test]
+    fn undamped_roots_match_the_two_mass_chain() {
+        let (m1, m2, k1, k2) = (2.0, 1.0, 3.0e4, 1.0e4);
+        let k = sparse(2, &[(0, 0, k1 + k2), (0, 1, -k2), (1, 0, -k2), (1, 1, k2)]);
+        let m = sparse(2, &[(0, 0, m1), (1, 1, m2)]);
+        let c = sparse(2, &[]);
+        let (a, b, cc) = (m1 * m2, -(m1 * k2 + m2 * (k1 + k2)), k1 * k2);
+        let disc = (b * b - 4.0 * a * cc).sqrt();
+        let want = [
+            ((-b - disc) / (2.0 * a)).sqrt(),
+            ((-b + disc) / (2.0 * a)).sqrt(),
+        ];
+        let roots = undamped_roots(&m, &c, &k, 2.0, 5).unwrap();
+        assert_eq!(roots.len(), 2);
+        for ((w, q), w0) in roots.iter().zip(want) {
+            assert!((w.re - w0 / 2.0).abs() <= 1e-12 * w0, "{} vs {}", w.re, w0 / 2.0);
+            assert_eq!(w.im, 0.0);
+            let w2 = w0 * w0;
+            let r0 = (k1 + k2) * q[0].re - k2 * q[1].re - w2 * m1 * q[0].re;
+            let r1 = -k2 * q[0].re + k2 * q[1].re - w2 * m2 * q[1].re;
+            let scale = k1 * (q[0].norm() + q[1].norm());
+            assert!(r0.abs().max(r1.abs()) <= 1e-10 * scale);
+        }
+        // Consistent mass: ω² from det(K − ω²M) = 0 by the same quadratic.
+        let (ma, mb) = (2.0, 0.5);
+        let mc = sparse(2, &[(0, 0, ma), (0, 1, mb), (1, 0, mb), (1, 1, ma)]);
+        let kd = sparse(2, &[(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0)]);
+        // det = (2 − aω²)² − (1 + bω²)² = 0 ⇒ ω² = 1/(a + b) or 3/(a − b).
+        let roots = undamped_roots(&mc, &c, &kd, 1.0, 5).unwrap();
+        let got: Vec<f64> = roots.iter().map(|r| r.0.re * r.0.re).collect();
+        assert!((got[0] - 1.0 / (ma + mb)).abs() <= 1e-13);
+        assert!((got[1] - 3.0 / (ma - mb)).abs() <= 1e-13);
+        // Only the lowest `count` elastic roots.
+        assert_eq!(undamped_roots(&mc, &c, &kd, 1.0, 1).unwrap().len(), 1);
+        let damped = sparse(2, &[(0, 0, 1.0)]);
+        assert!(undamped_roots(&m, &damped, &k, 1.0, 5).is_none());
+        let skew = sparse(2, &[(0, 0, 1.0), (0, 1, 0.5), (1, 1, 1.0)]);
+        assert!(undamped_roots(&m, &c, &skew, 1.0, 5).is_none());
+    }
+}

@@ -23,17 +23,25 @@ pub(crate) trait Scalar:
 {
     /// A cheap magnitude for pivoting (|re| + |im|).
     fn mag(self) -> f64;
+    /// The multiplicative identity.
+    fn one() -> Self;
 }
 
 impl Scalar for f64 {
     fn mag(self) -> f64 {
         self.abs()
     }
+    fn one() -> Self {
+        1.0
+    }
 }
 
 impl Scalar for c64 {
     fn mag(self) -> f64 {
         self.re.abs() + self.im.abs()
+    }
+    fn one() -> Self {
+        c64::new(1.0, 0.0)
     }
 }
 
@@ -227,21 +235,24 @@ impl<T: Scalar> BandLu<T> {
                     f.ab.swap(a, b);
                 }
             }
-            let d = f.ab[f.at(j, j)];
             let base = f.at(j, j);
-            for r in 1..=km {
-                let v = f.ab[base + r];
-                f.ab[base + r] = v / d;
+            let (head, tail) = f.ab.split_at_mut(base + km + 1);
+            let inv = T::one() / head[base];
+            let lcol = &mut head[base + 1..];
+            for v in lcol.iter_mut() {
+                *v = *v * inv;
             }
+            let lcol = &*lcol;
+            // Column c's rows j ..= j + km start (c − j)·(ld − 1) entries after the pivot.
             for c in j + 1..=ju {
-                let u = f.ab[f.at(j, c)];
+                let at = (c - j) * (ld - 1) - km - 1;
+                let col = &mut tail[at..=at + km];
+                let u = col[0];
                 if u == zero {
                     continue;
                 }
-                let (lo, dst) = (base, f.at(j, c));
-                for r in 1..=km {
-                    let l = f.ab[lo + r];
-                    f.ab[dst + r] -= l * u;
+                for (x, l) in col[1..].iter_mut().zip(lcol) {
+                    *x -= *l * u;
                 }
             }
         }
@@ -259,8 +270,10 @@ impl<T: Scalar> BandLu<T> {
             let bj = b[j];
             if bj != T::default() {
                 let base = self.at(j, j);
-                for r in 1..=kl.min(n - 1 - j) {
-                    b[j + r] -= self.ab[base + r] * bj;
+                let km = kl.min(n - 1 - j);
+                let l = &self.ab[base + 1..=base + km];
+                for (x, l) in b[j + 1..=j + km].iter_mut().zip(l) {
+                    *x -= *l * bj;
                 }
             }
         }
@@ -271,8 +284,9 @@ impl<T: Scalar> BandLu<T> {
             if bj != T::default() {
                 let i0 = j.saturating_sub(w);
                 let base = self.at(i0, j);
-                for (k, i) in (i0..j).enumerate() {
-                    b[i] -= self.ab[base + k] * bj;
+                let u = &self.ab[base..base + (j - i0)];
+                for (x, u) in b[i0..j].iter_mut().zip(u) {
+                    *x -= *u * bj;
                 }
             }
         }
@@ -285,17 +299,20 @@ impl<T: Scalar> BandLu<T> {
         for j in 0..n {
             let i0 = j.saturating_sub(w);
             let base = self.at(i0, j);
+            let u = &self.ab[base..base + (j - i0)];
             let mut acc = b[j];
-            for (k, i) in (i0..j).enumerate() {
-                acc -= self.ab[base + k] * b[i];
+            for (x, u) in b[i0..j].iter().zip(u) {
+                acc -= *u * *x;
             }
             b[j] = acc / self.ab[self.at(j, j)];
         }
         for j in (0..n.saturating_sub(1)).rev() {
             let base = self.at(j, j);
+            let km = kl.min(n - 1 - j);
+            let l = &self.ab[base + 1..=base + km];
             let mut acc = b[j];
-            for r in 1..=kl.min(n - 1 - j) {
-                acc -= self.ab[base + r] * b[j + r];
+            for (x, l) in b[j + 1..=j + km].iter().zip(l) {
+                acc -= *l * *x;
             }
             b[j] = acc;
             let p = self.piv[j];
