@@ -212,8 +212,10 @@ impl Default for CriticalOptions {
 /// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
 /// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
 /// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
-/// Largest block solved densely by [`undamped_roots`] (its cost grows as n³).
-const DENSE_UNDAMPED_DOFS: usize = 400;
+/// Largest block solved densely by [`undamped_roots`]: its cost grows as n³, and measured on a
+/// torsional chain for the 12 lowest roots it is 0.35 ms at 56 DOF and 5.5 ms at 200, against
+/// 5.8–6.6 ms for the Krylov solver; at 300 DOF it takes twice the Krylov solver's time.
+const DENSE_UNDAMPED_DOFS: usize = 200;
 
 /// The roots Ω = ω/n of an undamped block with symmetric K and positive definite M (a shaft's
 /// axial or torsional chain, which no rotor term reaches): K φ = ω²Mφ by a Cholesky factor
@@ -583,7 +585,12 @@ mod tests {
         let roots = undamped_roots(&m, &c, &k, 2.0, 5).unwrap();
         assert_eq!(roots.len(), 2);
         for ((w, q), w0) in roots.iter().zip(want) {
-            assert!((w.re - w0 / 2.0).abs() <= 1e-12 * w0, "{} vs {}", w.re, w0 / 2.0);
+            assert!(
+                (w.re - w0 / 2.0).abs() <= 1e-12 * w0,
+                "{} vs {}",
+                w.re,
+                w0 / 2.0
+            );
             assert_eq!(w.im, 0.0);
             let w2 = w0 * w0;
             let r0 = (k1 + k2) * q[0].re - k2 * q[1].re - w2 * m1 * q[0].re;
