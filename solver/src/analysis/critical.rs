@@ -212,16 +212,11 @@ impl Default for CriticalOptions {
 /// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
 /// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
 /// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
-/// Largest block solved densely by [`undamped_roots`]: its cost grows as n³, and measured on a
-/// torsional chain for the 12 lowest roots it is 0.35 ms at 56 DOF and 5.5 ms at 200, against
-/// 5.8–6.6 ms for the Krylov solver; at 300 DOF it takes twice the Krylov solver's time.
-const DENSE_UNDAMPED_DOFS: usize = 200;
-
 /// The roots Ω = ω/n of an undamped block with symmetric K and positive definite M (a shaft's
-/// axial or torsional chain, which no rotor term reaches): K φ = ω²Mφ by a Cholesky factor
-/// M = LLᵀ and the symmetric eigenproblem of L⁻¹KL⁻ᵀ, far cheaper than a Krylov process on the
-/// state pencil for such a small block. The `count` lowest elastic ones and every rigid one
-/// (ω ≈ 0, which the caller drops), shapes real. None when the block is not of that kind.
+/// axial or torsional chain, which no rotor term reaches) by [`eigen::undamped_modes`], far
+/// cheaper than a Krylov process on the state pencil for such a small block: the `count` lowest
+/// elastic ones and every rigid one (ω ≈ 0, which the caller drops), shapes real. None when the
+/// block is not of that kind.
 fn undamped_roots(
     m: &Sparse,
     c: &Sparse,
@@ -229,47 +224,23 @@ fn undamped_roots(
     order: f64,
     count: usize,
 ) -> Option<Vec<(c64, Vec<c64>)>> {
-    use faer::linalg::triangular_solve::{
-        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-    };
+    if c.val().iter().any(|v| *v != 0.0) {
+        return None;
+    }
+    let (w2, shapes) = eigen::undamped_modes(m, k)?;
     let nb = m.nrows();
-    if nb > DENSE_UNDAMPED_DOFS || c.val().iter().any(|v| *v != 0.0) {
-        return None;
-    }
-    let (md, mut kd) = (m.to_dense(), k.to_dense());
-    let symmetric = |a: &Mat<f64>| {
-        let big = a.norm_max();
-        (0..nb).all(|j| (0..j).all(|i| (a[(i, j)] - a[(j, i)]).abs() <= 1e-13 * big))
-    };
-    if !symmetric(&md) || !symmetric(&kd) {
-        return None;
-    }
-    let llt = md.llt(faer::Side::Lower).ok()?;
-    let l = llt.L();
-    let par = faer::Par::Seq;
-    // A = L⁻¹ K L⁻ᵀ: L⁻¹K, transposed (K is symmetric), then L⁻¹ again.
-    solve_lower_triangular_in_place(l, kd.as_mut(), par);
-    let mut a = kd.transpose().to_owned();
-    solve_lower_triangular_in_place(l, a.as_mut(), par);
-    let a = Mat::<f64>::from_fn(nb, nb, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
-    let eig = a.self_adjoint_eigen(faer::Side::Lower).ok()?;
-    let mut shapes = eig.U().to_owned();
-    solve_upper_triangular_in_place(l.transpose(), shapes.as_mut(), par);
-    let w2 = eig.S().column_vector();
-    // Eigenvalues come in ascending order; rounding can leave a rigid one slightly negative.
-    let rigid = 1e-12 * (0..nb).map(|i| w2[i].abs()).fold(0.0, f64::max);
+    let rigid = 1e-12 * w2.iter().map(|w| w.abs()).fold(0.0, f64::max);
     let mut elastic = 0;
     let mut out = Vec::new();
-    for j in 0..nb {
-        let omega = w2[j].max(0.0).sqrt();
-        if w2[j] > rigid {
+    for (j, &w2) in w2.iter().enumerate() {
+        if w2 > rigid {
             if elastic == count {
                 break;
             }
             elastic += 1;
         }
         let q = (0..nb).map(|i| c64::new(shapes[(i, j)], 0.0)).collect();
-        out.push((c64::new(omega / order, 0.0), q));
+        out.push((c64::new(w2.max(0.0).sqrt() / order, 0.0), q));
     }
     Some(out)
 }

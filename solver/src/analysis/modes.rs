@@ -259,6 +259,18 @@ fn solve_block(
         return Ok(l.pairs.clone());
     }
     let [m, c, k] = mats;
+    // A small undamped block (axial or torsional motion, or a rotor at rest on undamped
+    // bearings) is a symmetric problem, solved densely in a fraction of a Krylov process's time.
+    if let Some(pairs) = eigen::undamped_eigenpairs(m, c, k, scale, nev) {
+        st.warm.seed(&pairs, scale);
+        st.last = Some(LastSolve {
+            mats: mats.clone(),
+            scale,
+            nev,
+            pairs: pairs.clone(),
+        });
+        return Ok(pairs);
+    }
     if !st
         .pattern
         .as_ref()

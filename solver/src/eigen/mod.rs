@@ -116,6 +116,110 @@ impl Pencil {
     }
 }
 
+/// Largest block solved densely by [`undamped_modes`]: its cost grows as n³. Measured on a
+/// torsional chain for the 12 lowest modes it is 0.35 ms at 56 DOF and 5.5 ms at 200, against
+/// 5.8–6.6 ms for the Krylov solver from a cold start; at 300 DOF it takes twice as long.
+pub const DENSE_UNDAMPED_DOFS: usize = 200;
+
+/// K φ = ω²M φ for symmetric K and symmetric positive definite M, densely: a Cholesky factor
+/// M = LLᵀ and the symmetric eigenproblem of L⁻¹KL⁻ᵀ. Returns ω² ascending (rounding can leave
+/// a rigid one slightly negative) and the shapes as M-orthonormal columns. None when the block
+/// has more than [`DENSE_UNDAMPED_DOFS`] DOFs, K or M is not symmetric, or M is not positive
+/// definite.
+pub(crate) fn undamped_modes(
+    m: &crate::assembly::Sparse,
+    k: &crate::assembly::Sparse,
+) -> Option<(Vec<f64>, Mat<f64>)> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let n = m.nrows();
+    if n == 0 || n > DENSE_UNDAMPED_DOFS {
+        return None;
+    }
+    let (md, mut kd) = (m.to_dense(), k.to_dense());
+    let symmetric = |a: &Mat<f64>| {
+        let big = a.norm_max();
+        (0..n).all(|j| (0..j).all(|i| (a[(i, j)] - a[(j, i)]).abs() <= 1e-13 * big))
+    };
+    if !symmetric(&md) || !symmetric(&kd) {
+        return None;
+    }
+    let llt = md.llt(faer::Side::Lower).ok()?;
+    let l = llt.L();
+    // L⁻¹K, transposed (K is symmetric), then L⁻¹ again: L⁻¹KL⁻ᵀ.
+    solve_lower_triangular_in_place(l, kd.as_mut(), Par::Seq);
+    let mut a = kd.transpose().to_owned();
+    solve_lower_triangular_in_place(l, a.as_mut(), Par::Seq);
+    let a = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    let eig = a.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let mut shapes = eig.U().to_owned();
+    solve_upper_triangular_in_place(l.transpose(), shapes.as_mut(), Par::Seq);
+    let w2 = eig.S().column_vector();
+    Some(((0..n).map(|i| w2[i]).collect(), shapes))
+}
+
+/// The `nev` lowest elastic modes of an undamped block (C = 0, K and M symmetric, M positive
+/// definite, at most [`DENSE_UNDAMPED_DOFS`] DOFs) from [`undamped_modes`], as the sparse
+/// solver gives them: λ = iω with ω > 0 (|λ̂| ≤ 1e-6 counts as rigid and is left out), the
+/// right vector x = [φ; λ̂φ] and the left vector ψ = [Mφ; φ/λ̂̄]/2, for which
+/// ψᴴBx = (φᵀMφ + φᵀMφ)/2 = 1 with M-orthonormal φ (x is then scaled to unit norm and ψ by
+/// the inverse). Other modes, the conjugate partner and the other shapes of a repeated ω
+/// included, are B-orthogonal to it through the M-orthogonality of the shapes. None when the
+/// block is not of that kind.
+pub fn undamped_eigenpairs(
+    m: &crate::assembly::Sparse,
+    c: &crate::assembly::Sparse,
+    k: &crate::assembly::Sparse,
+    scale: f64,
+    nev: usize,
+) -> Option<Vec<StatePair>> {
+    if c.val().iter().any(|v| *v != 0.0) {
+        return None;
+    }
+    let (w2, shapes) = undamped_modes(m, k)?;
+    let n = m.nrows();
+    let mut out = Vec::new();
+    for (j, &w2) in w2.iter().enumerate() {
+        if out.len() == nev {
+            break;
+        }
+        let lam = c64::new(0.0, w2.max(0.0).sqrt() / scale);
+        if lam.norm() <= 1e-6 {
+            continue;
+        }
+        let phi: Vec<f64> = (0..n).map(|i| shapes[(i, j)]).collect();
+        let mut right: Vec<c64> = phi.iter().map(|&v| c64::new(v, 0.0)).collect();
+        right.extend(phi.iter().map(|&v| lam * v));
+        let norm = vec_norm(&right);
+        let mut mphi = vec![0.0; n];
+        let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
+        for col in 0..n {
+            for p in cp[col]..cp[col + 1] {
+                mphi[ri[p]] += v[p] * phi[col];
+            }
+        }
+        // With x scaled by 1/norm, ψ scales by norm to keep ψᴴBx = 1.
+        let mut left: Vec<c64> = mphi
+            .iter()
+            .map(|&v| c64::new(0.5 * v * norm, 0.0))
+            .collect();
+        left.extend(
+            phi.iter()
+                .map(|&v| c64::new(0.5 * v * norm, 0.0) / lam.conj()),
+        );
+        for x in &mut right {
+            *x /= norm;
+        }
+        out.push(StatePair {
+            lambda: lam * scale,
+            right,
+            left,
+        });
+    }
+    Some(out)
+}
+
 /// QZ parameters: the unblocked (classic double-shift) QZ. faer 0.24's blocked QZ with
 /// aggressive early deflation overflows an index on pencils with many repeated eigenvalues
 /// (isotropic rotors at rest), so it is switched off; for the dense sizes accepted here the
@@ -345,4 +449,95 @@ pub(crate) fn biorthonormalise_with(
         start = end;
     }
     failed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dense undamped path gives eigenpairs of the state pencil itself: A x = λ̂Bx,
+    /// ψᴴA = λ̂ψᴴB, ψᴴBx = 1 and ψᵢᴴBxⱼ = 0 between different modes and conjugate partners, on
+    /// a fixed–free chain with a consistent (non-diagonal) mass; a damped block is refused.
+    #[test]
+    fn undamped_pairs_are_eigenpairs_of_the_pencil() {
+        let n = 6;
+        let mut tk = Vec::new();
+        let mut tm = Vec::new();
+        for i in 0..n {
+            let kd = if i + 1 == n { 1.0e6 } else { 2.0e6 };
+            tk.push(faer::sparse::Triplet::new(
+                i,
+                i,
+                kd * (1.0 + 0.1 * i as f64),
+            ));
+            tm.push(faer::sparse::Triplet::new(i, i, 0.7 + 0.05 * i as f64));
+            if i + 1 < n {
+                for (r, c) in [(i, i + 1), (i + 1, i)] {
+                    tk.push(faer::sparse::Triplet::new(r, c, -1.0e6));
+                    tm.push(faer::sparse::Triplet::new(r, c, 0.15));
+                }
+            }
+        }
+        let sp = |t: &[faer::sparse::Triplet<usize, usize, f64>]| {
+            faer::sparse::SparseColMat::try_new_from_triplets(n, n, t).unwrap()
+        };
+        let (k, m, c) = (sp(&tk), sp(&tm), sp(&[]));
+        let scale = sparse_frequency_scale(&m, &k);
+        let pairs = undamped_eigenpairs(&m, &c, &k, scale, 4).unwrap();
+        assert_eq!(pairs.len(), 4);
+        let pencil = Pencil::new(&m.to_dense(), &c.to_dense(), &k.to_dense(), scale);
+        let apply = |a: &Mat<f64>, x: &[c64], t: bool| -> Vec<c64> {
+            (0..2 * n)
+                .map(|i| {
+                    (0..2 * n).fold(c64::new(0.0, 0.0), |s, j| {
+                        s + x[j] * if t { a[(j, i)] } else { a[(i, j)] }
+                    })
+                })
+                .collect()
+        };
+        let big = pencil.a.norm_max().max(1.0);
+        let mut all = Vec::new();
+        for p in &pairs {
+            let l = p.lambda / scale;
+            assert!(l.re == 0.0 && l.im > 0.0);
+            let (ax, bx) = (
+                apply(&pencil.a, &p.right, false),
+                apply(&pencil.b, &p.right, false),
+            );
+            let r = ax
+                .iter()
+                .zip(&bx)
+                .map(|(a, b)| (*a - l * *b).norm())
+                .fold(0.0, f64::max);
+            assert!(r <= 1e-12 * big, "right residual {r}");
+            // ψᴴA = λ̂ψᴴB ⇔ Aᵀψ̄ = λ̂Bᵀψ̄.
+            let psib: Vec<c64> = p.left.iter().map(|z| z.conj()).collect();
+            let (at, bt) = (apply(&pencil.a, &psib, true), apply(&pencil.b, &psib, true));
+            let nl = vec_norm(&p.left);
+            let r = at
+                .iter()
+                .zip(&bt)
+                .map(|(a, b)| (*a - l * *b).norm())
+                .fold(0.0, f64::max);
+            assert!(r <= 1e-12 * big * nl, "left residual {r}");
+            all.push((p.left.clone(), p.right.clone()));
+            // The conjugate partner (λ̂̄): conjugated vectors.
+            let conj = |v: &[c64]| v.iter().map(|z| z.conj()).collect::<Vec<_>>();
+            all.push((conj(&p.left), conj(&p.right)));
+        }
+        for (i, (psi, _)) in all.iter().enumerate() {
+            for (j, (_, x)) in all.iter().enumerate() {
+                let v = pencil.b_product(psi, x);
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!(
+                    (v - c64::new(want, 0.0)).norm() <= 1e-12,
+                    "ψ{i}ᴴBx{j} = {v}"
+                );
+            }
+        }
+        // Ascending frequencies, the lowest first.
+        assert!(pairs.windows(2).all(|w| w[0].lambda.im < w[1].lambda.im));
+        let damped = sp(&[faer::sparse::Triplet::new(0, 0, 1.0)]);
+        assert!(undamped_eigenpairs(&m, &damped, &k, scale, 4).is_none());
+    }
 }

@@ -1119,6 +1119,14 @@ impl WarmStart {
         self.dim = dim.saturating_sub(spare);
     }
 
+    /// Seeds the warm start with pairs found by other means (the dense undamped path), which
+    /// leave no Krylov dimension to go by: the next solve checks first where a cold one would.
+    pub fn seed(&mut self, pairs: &[StatePair], scale: f64) {
+        self.right = pairs.iter().map(|p| p.right.clone()).collect();
+        self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        self.dim = 0;
+    }
+
     /// Whether the previous eigenvalues hold a close pair (relative gap below 0.1 %), which a
     /// single start vector would resolve slowly or, for an exact repeat, not at all. (A
     /// block of two costs some ten more dimensions on the benchmark rotor.)
@@ -1242,7 +1250,10 @@ pub fn sparse_eigenpairs(
         .as_deref()
         .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
     // With a warm start, the first check where the previous speed converged.
-    let first = warm.map_or(2 * nev + 8, |w| w.dim.max(nev + 4));
+    let first = match warm {
+        Some(w) if w.dim > 0 => w.dim.max(nev + 4),
+        _ => 2 * nev + 8,
+    };
     // An isotropic rotor has every eigenvalue twice: a block of two start vectors, unless the
     // previous speed showed every eigenvalue well apart (a single vector then needs a smaller
     // space for the same accuracy).
