@@ -487,11 +487,12 @@ impl Arnoldi {
             })
             .flatten();
         let empty = Ritzes {
-            hk: Mat::zeros(0, 0),
-            band: 0,
+            hk: Rows::new(&Mat::zeros(0, 0)),
+            band: 1,
             theta: Vec::new(),
             u: None,
             pairs: Vec::new(),
+            scratch: Vec::new(),
         };
         if k == 0 {
             return empty;
@@ -531,11 +532,12 @@ impl Arnoldi {
             })
         });
         Ritzes {
-            hk,
-            band: if banded { band.max(1) } else { 0 },
+            hk: Rows::new(&hk),
+            band: band.max(1),
             theta: order.iter().map(|&c| theta[c]).collect(),
             u,
             pairs: vec![None; order.len()],
+            scratch: Vec::new(),
         }
     }
 
@@ -893,25 +895,59 @@ fn hessenberg_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<c64>> {
         .then_some(out)
 }
 
+/// A small projected matrix in row-major order with its largest column sum, as inverse
+/// iteration reads it (formed once for all the Ritz values of a check).
+struct Rows {
+    k: usize,
+    a: Vec<f64>,
+    norm1: f64,
+}
+
+impl Rows {
+    fn new(h: &Mat<f64>) -> Self {
+        let k = h.nrows();
+        let mut a = vec![0.0; k * k];
+        let mut norm1 = 0.0f64;
+        for j in 0..k {
+            let col = h.col(j).try_as_col_major().expect("contiguous").as_slice();
+            norm1 = norm1.max(col.iter().map(|v| v.abs()).sum());
+            for (i, v) in col.iter().enumerate() {
+                a[i * k + j] = *v;
+            }
+        }
+        Self { k, a, norm1 }
+    }
+}
+
 /// Orthonormal vectors spanning the eigenspace of the `count`-fold eigenvalue θ of the small
 /// matrix `h` (lower bandwidth `band`): two steps of block inverse iteration on h − θI, with
 /// the shift nudged off θ so that the factorisation stays regular. Partial pivoting only
-/// looks `band` rows down, so the factorisation costs O(band·k²).
-fn inverse_iteration(h: &Mat<f64>, theta: c64, count: usize, band: usize) -> Mat<c64> {
-    let k = h.nrows();
+/// looks `band` rows down, so the factorisation costs O(band·k²); only the entries on or
+/// above the lower band are copied (those below are zero and never read), into `scratch`.
+fn inverse_iteration(
+    h: &Rows,
+    theta: c64,
+    count: usize,
+    band: usize,
+    scratch: &mut Vec<c64>,
+) -> Mat<c64> {
+    let k = h.k;
     let t = theta * (1.0 + 1e-13);
     let zero = c64::new(0.0, 0.0);
     // Row-major copy of h − tI: elimination and back substitution then walk rows.
-    let mut a = vec![zero; k * k];
-    let mut scale = 0.0f64;
-    for j in 0..k {
-        let col = h.col(j).try_as_col_major().expect("contiguous").as_slice();
-        scale = scale.max(col.iter().map(|v| v.abs()).sum());
-        for (i, v) in col.iter().enumerate() {
-            a[i * k + j] = c64::new(*v, 0.0);
+    scratch.resize(k * k, zero);
+    let a = &mut scratch[..];
+    for i in 0..k {
+        let from = i.saturating_sub(band);
+        for (x, v) in a[i * k + from..(i + 1) * k]
+            .iter_mut()
+            .zip(&h.a[i * k + from..(i + 1) * k])
+        {
+            *x = c64::new(*v, 0.0);
         }
-        a[j * k + j] -= t;
+        a[i * k + i] -= t;
     }
+    let scale = h.norm1;
     let tiny = f64::EPSILON * scale.max(f64::MIN_POSITIVE);
     // LU with partial pivoting inside the band; `piv[j]` is the row swapped with row j, and
     // the multipliers of column j are kept in `l[j]`.
@@ -983,12 +1019,15 @@ fn inverse_iteration(h: &Mat<f64>, theta: c64, count: usize, band: usize) -> Mat
 /// The Ritz values of the projected matrix taken by [`Arnoldi::ritz`] (by decreasing |θ|), with
 /// their vectors y (‖y‖ = 1) and residuals ‖T V y − θ V y‖ formed when first asked for.
 struct Ritzes {
-    hk: Mat<f64>,
-    /// Lower bandwidth of `hk` for inverse iteration; 0 when QR's vectors `u` are used instead.
+    hk: Rows,
+    /// Lower bandwidth of the projected matrix (at least 1), for inverse iteration.
     band: usize,
     theta: Vec<c64>,
+    /// QR's eigenvectors, when it formed them (a projected matrix that is not banded); a
+    /// single value then takes its vector from here instead of from inverse iteration.
     u: Option<Mat<c64>>,
     pairs: Vec<Option<(Vec<c64>, f64)>>,
+    scratch: Vec<c64>,
 }
 
 impl Ritzes {
@@ -1012,7 +1051,8 @@ impl Ritzes {
             let ys: Vec<Vec<c64>> = match &self.u {
                 Some(u) if group.len() < 2 => vec![u.col(a).iter().copied().collect()],
                 _ => {
-                    let y = inverse_iteration(&self.hk, ta, group.len(), self.band.max(1));
+                    let y =
+                        inverse_iteration(&self.hk, ta, group.len(), self.band, &mut self.scratch);
                     (0..group.len())
                         .map(|j| y.col(j).iter().copied().collect())
                         .collect()
@@ -1160,11 +1200,13 @@ fn converge(
             f64::INFINITY
         } else {
             let mut ratio = |c: &Cand| ritz.pair(kr, c.at).1 / (tol * c.theta);
-            // The wanted value of smallest |θ| converges last: while it has not, the others
-            // are not formed (each costs an inverse iteration), and its ratio stands for the
-            // worst in choosing the next dimension. At the end of the space all are needed.
+            // The wanted value of smallest |θ| usually converges last: while it is far from
+            // converged, the others are not formed (each costs an inverse iteration), and its
+            // ratio stands for the worst in choosing the next dimension. Near convergence (and
+            // at the end of the space) all are formed: a value that has just entered the
+            // wanted set can lag far behind it, and the next step must be sized by that one.
             let slowest = ratio(&cands[nev - 1]);
-            if slowest > 1.0 && !at_end {
+            if slowest > FAR && !at_end {
                 slowest
             } else {
                 cands[..nev].iter().map(&mut ratio).fold(slowest, f64::max)
@@ -1196,6 +1238,10 @@ fn converge(
         dim = (dim + need.clamp(2, (dim / 4).max(8))).min(cap);
     }
 }
+
+/// Residual ratio to the tolerance beyond which a check forms only the slowest wanted value
+/// (whose step then exceeds ten dimensions anyway).
+const FAR: f64 = 1e3;
 
 /// How far above the tolerance a residual at the full Krylov dimension still counts as
 /// converged.
@@ -1250,9 +1296,12 @@ pub fn sparse_eigenpairs(
         .as_deref()
         .filter(|w| !w.right.is_empty() && w.right[0].len() == len);
     // With a warm start, the first check where the previous speed converged.
+    // Without one, where a cold start converges: about 4.5·nev on the benchmark rotors (the
+    // critical-speed real form at 127 dimensions for 28 values, a Campbell sweep's first speed
+    // at 80 for 16); checks before that only cost a projected eigenproblem each.
     let first = match warm {
         Some(w) if w.dim > 0 => w.dim.max(nev + 4),
-        _ => 2 * nev + 8,
+        _ => 4 * nev + 8,
     };
     // An isotropic rotor has every eigenvalue twice: a block of two start vectors, unless the
     // previous speed showed every eigenvalue well apart (a single vector then needs a smaller
