@@ -354,6 +354,20 @@ fn biorthonormalise_cluster(
     idx: &[usize],
 ) -> bool {
     let k = idx.len();
+    if k == 1 {
+        // A single eigenvalue: ψ ← ψ / conj(ψᴴBφ) (what the general case does for a 1×1
+        // matrix, without its decompositions).
+        let p = &mut pairs[idx[0]];
+        let d = bprod(&p.left, &p.right);
+        if !(d.norm() > 0.0 && d.re.is_finite() && d.im.is_finite()) {
+            return false;
+        }
+        let w = c64::new(1.0, 0.0) / d.conj();
+        for z in &mut p.left {
+            *z *= w;
+        }
+        return true;
+    }
     let pm = Mat::<c64>::from_fn(k, k, |i, j| {
         bprod(&pairs[idx[i]].left, &pairs[idx[j]].right)
     });
