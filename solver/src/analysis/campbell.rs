@@ -272,23 +272,33 @@ fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
     nc2o_matrix(&a.modes, &a.m, &b.modes, &b.m)
 }
 
+/// Whether two sparse matrices are equal (same pattern and values).
+fn same_sparse(a: &Sparse, b: &Sparse) -> bool {
+    a.col_ptr() == b.col_ptr() && a.row_idx() == b.row_idx() && a.val() == b.val()
+}
+
 /// The NC2O matrix (SPEC §5) between modes `a` (mass matrix `ma`) and modes `b` (`mb`), all
 /// solved with the same pencil scale.
 pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<f64>> {
+    let (a, b): (Vec<&Mode>, Vec<&Mode>) = (a.iter().collect(), b.iter().collect());
+    nc2o_of(&a, ma, &b, mb)
+}
+
+/// [`nc2o_matrix`] of modes held anywhere.
+fn nc2o_of(a: &[&Mode], ma: &Sparse, b: &[&Mode], mb: &Sparse) -> Vec<Vec<f64>> {
     // B·φ once per vector and mass matrix (once per vector when the mass matrix is the same
     // at both speeds, as it is unless a bearing adds speed-dependent mass); every entry is
     // then an inner product, all of them taken as one real matrix product.
-    let bphi = |m: &Sparse, modes: &[Mode]| -> Vec<Vec<c64>> {
+    let bphi = |m: &Sparse, modes: &[&Mode]| -> Vec<Vec<c64>> {
         modes.iter().map(|md| apply_b(m, &md.right)).collect()
     };
-    let same_m =
-        ma.col_ptr() == mb.col_ptr() && ma.row_idx() == mb.row_idx() && ma.val() == mb.val();
+    let same_m = same_sparse(ma, mb);
     let ba_b = bphi(ma, b);
     let bb_a = bphi(mb, a);
     let ab = cross(&a.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &ba_b);
     let ba = cross(&b.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &bb_a);
     // |ψᴴBφ| of each mode with its own speed's B (`bphi` holds B·φ at the other speed's).
-    let own = |modes: &[Mode], bphi: &[Vec<c64>], m: &Sparse| -> Vec<f64> {
+    let own = |modes: &[&Mode], bphi: &[Vec<c64>], m: &Sparse| -> Vec<f64> {
         modes
             .iter()
             .zip(bphi)
@@ -702,11 +712,22 @@ impl Sweep<'_> {
                     .or_insert_with(|| (a.modes[i].clone(), a.m.clone(), partner));
                 veering_curves.push(c);
             }
-            let score = |c: usize, j: usize| {
-                let (r, mr, _) = &self.veer_ref[&c];
-                nc2o_matrix(std::slice::from_ref(r), mr, &b.modes[j..=j], &b.m)[0][0]
+            let (r1, m1, _) = &self.veer_ref[&c1];
+            let (r2, m2, _) = &self.veer_ref[&c2];
+            // s[x][y]: NC2O of curve x's reference with mode j_y. One 2×2 product when both
+            // references share a mass matrix (no speed-dependent mass), else entry by entry.
+            let s = if same_sparse(m1, m2) {
+                nc2o_of(&[r1, r2], m1, &[&b.modes[j1], &b.modes[j2]], &b.m)
+            } else {
+                let one = |r: &Mode, mr: &Sparse, j: usize| {
+                    nc2o_matrix(std::slice::from_ref(r), mr, &b.modes[j..=j], &b.m)[0][0]
+                };
+                vec![
+                    vec![one(r1, m1, j1), one(r1, m1, j2)],
+                    vec![one(r2, m2, j1), one(r2, m2, j2)],
+                ]
             };
-            if score(c1, j2) + score(c2, j1) > score(c1, j1) + score(c2, j2) {
+            if s[0][1] + s[1][0] > s[0][0] + s[1][1] {
                 m[i1] = Some(j2);
                 m[i2] = Some(j1);
             }
