@@ -160,6 +160,30 @@ fn reverse_cuthill_mckee(col_ptr: &[usize], row_idx: &[usize]) -> Vec<usize> {
     order
 }
 
+/// Where [`BandLu::factor`] takes the matrix's entries: `push` adds one, in the original
+/// numbering (a plain method, which the filling loops inline, rather than a callback).
+pub(crate) struct Fill<'a, T> {
+    plan: &'a BandPlan,
+    ab: &'a mut [T],
+    ld: usize,
+    outside: bool,
+}
+
+impl<T: Scalar> Fill<'_, T> {
+    /// Adds `v` at (i, j); an entry outside the plan's band marks the matrix as refused.
+    #[inline]
+    pub fn push(&mut self, i: usize, j: usize, v: T) {
+        let (r, c) = (self.plan.at[i], self.plan.at[j]);
+        let (kl, ku) = (self.plan.kl, self.plan.ku);
+        if r > c + kl || c > r + ku {
+            self.outside = true;
+            return;
+        }
+        let p = c * self.ld + (r + kl + ku - c);
+        self.ab[p] = self.ab[p] + v;
+    }
+}
+
 /// LU factors of a banded matrix with row interchanges, in LAPACK band storage: column j
 /// holds rows j − kl − ku ..= j + kl (the upper part widened by kl for the pivoting fill).
 #[derive(Debug, Clone)]
@@ -179,38 +203,32 @@ impl<T: Scalar> BandLu<T> {
         j * self.ld + (i + self.kl + self.ku - j)
     }
 
-    /// Factorises the matrix whose entries `entries(push)` reports as (row, col, value) in
+    /// Factorises the matrix whose entries `entries` pushes into its [`Fill`] as (row, col, value) in
     /// the original numbering (repeated positions add up); None when a pivot vanishes (the
     /// matrix is singular) or an entry lies outside the plan's band.
-    pub fn factor(
-        plan: &BandPlan,
-        entries: impl FnOnce(&mut dyn FnMut(usize, usize, T)),
-    ) -> Option<Self> {
+    pub fn factor(plan: &BandPlan, entries: impl FnOnce(&mut Fill<'_, T>)) -> Option<Self> {
         let n = plan.order.len();
         let (kl, ku) = (plan.kl, plan.ku);
         let ld = 2 * kl + ku + 1;
+        let mut ab = vec![T::default(); ld * n];
+        let mut fill = Fill {
+            plan,
+            ab: &mut ab,
+            ld,
+            outside: false,
+        };
+        entries(&mut fill);
+        if fill.outside {
+            return None;
+        }
         let mut f = Self {
             n,
             kl,
             ku,
             ld,
-            ab: vec![T::default(); ld * n],
+            ab,
             piv: vec![0; n],
         };
-        let mut outside = false;
-        entries(&mut |i, j, v| {
-            let (r, c) = (plan.at[i], plan.at[j]);
-            if r > c + kl || c > r + ku {
-                outside = true;
-                return;
-            }
-            let p = f.at(r, c);
-            let cur = f.ab[p];
-            f.ab[p] = cur + v;
-        });
-        if outside {
-            return None;
-        }
         let zero = T::default();
         let mut ju = 0usize;
         for j in 0..n {
@@ -357,7 +375,7 @@ mod tests {
             for (i, row) in dense.iter().enumerate() {
                 for (j, v) in row.iter().enumerate() {
                     if *v != c64::new(0.0, 0.0) {
-                        push(i, j, *v);
+                        push.push(i, j, *v);
                     }
                 }
             }
@@ -404,9 +422,9 @@ mod tests {
         assert_eq!((plan.kl, plan.ku), (1, 1));
         let lu = BandLu::<f64>::factor(&plan, |push| {
             for i in 0..5 {
-                push(i, i, 4.0);
+                push.push(i, i, 4.0);
             }
-            push(0, 4, 1.0);
+            push.push(0, 4, 1.0);
         });
         assert!(lu.is_none());
     }

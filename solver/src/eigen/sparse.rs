@@ -264,7 +264,7 @@ impl ShiftPattern {
                 let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
                 for j in 0..n {
                     for p in cp[j]..cp[j + 1] {
-                        push(ri[p], j, *w * v[p]);
+                        push.push(ri[p], j, *w * v[p]);
                     }
                 }
             }
