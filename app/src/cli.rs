@@ -2122,7 +2122,11 @@ fn workbench_bench(
     ] {
         let mut worker = Worker::start(std::sync::Arc::new(|| {}));
         let mut id = 0;
-        let t = time_median(runs, || {
+        let mut times = Vec::with_capacity(runs);
+        for _ in 0..runs.max(1) {
+            // Each edit from idle: the previous edit's extras (its run-up) finish first,
+            // untimed.
+            worker.wait_idle(Duration::from_secs(600));
             // A real edit each time: the first bearing's kxx changes.
             id += 1;
             let mut d = doc.clone();
@@ -2132,26 +2136,51 @@ fn workbench_bench(
                     c => c.clone(),
                 };
             }
+            // What the workbench queues on an edit: the sweep, the modes at the selected
+            // speed and the extras (run-up), the last on their own thread; timed until the
+            // sweep is back.
+            let start = std::time::Instant::now();
+            let sweep = id;
             worker.submit(Job::Sweep {
-                id,
-                doc: Box::new(d),
+                id: sweep,
+                doc: Box::new(d.clone()),
                 settings: settings.clone(),
                 delay: Duration::ZERO,
             });
-            let replies = worker.wait_idle(Duration::from_secs(600));
+            id += 1;
+            worker.submit(Job::Modes {
+                id,
+                doc: Box::new(d.clone()),
+                speed: 0.0,
+                count: settings.modes.max(8),
+            });
+            id += 1;
+            worker.submit(Job::Extras {
+                id,
+                doc: Box::new(d),
+                settings: settings.clone(),
+            });
+            let replies = worker.wait_for(Duration::from_secs(600), |r| match r {
+                Reply::Sweep(s) => s.id == sweep,
+                Reply::Failed { id, .. } | Reply::Invalid { id, .. } => *id == sweep,
+                _ => false,
+            });
             match replies.last() {
-                Some(Reply::Sweep(_)) => Ok(()),
-                Some(Reply::Failed { message, .. }) => Err(solver(message)),
-                Some(Reply::Invalid { error, .. }) => Err(solver(error)),
-                _ => Err(solver("the solver thread gave no answer")),
+                Some(Reply::Sweep(_)) => times.push(start.elapsed().as_secs_f64()),
+                Some(Reply::Failed { message, .. }) => return Err(solver(message)),
+                Some(Reply::Invalid { error, .. }) => return Err(solver(error)),
+                _ => return Err(solver("the solver thread gave no answer")),
             }
-        })?;
+        }
+        worker.wait_idle(Duration::from_secs(600));
+        times.sort_by(f64::total_cmp);
+        let t = times[times.len() / 2];
         cases.push((
             name.into(),
             t,
             target,
             format!(
-                "{} speeds, solver thread incl. critical speeds",
+                "{} speeds, solver thread incl. critical speeds, with the edit's modes and extras queued",
                 settings.speeds.len()
             ),
         ));

@@ -190,6 +190,11 @@ pub struct Worker {
     /// The run-up and harmonic balance go to a second thread, so that a long one never holds
     /// up the next sweep while a bearing is being dragged.
     tx_slow: Option<Sender<Job>>,
+    /// Sweeps submitted and not yet answered. The extras thread starts a job only when there
+    /// are none: an edit queues a sweep and its extras together, and a run-up solved beside
+    /// the sweep would take half the machine from it (the edit-to-Campbell time is the figure
+    /// a user dragging a stiffness sees).
+    sweeps: Arc<std::sync::atomic::AtomicUsize>,
     rx: Receiver<Reply>,
     control: Arc<std::sync::Mutex<SweepControl>>,
     thread: Option<JoinHandle<()>>,
@@ -211,20 +216,29 @@ impl Worker {
         let (tx_slow, slow_jobs) = channel::<Job>();
         let out_slow = out.clone();
         let wake_slow = repaint.clone();
+        let sweeps = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let (done, waits) = (sweeps.clone(), sweeps.clone());
         let thread = std::thread::Builder::new()
             .name("whirl-solver".into())
-            .spawn(move || serve(&jobs, &out, &shared, &*wake))
+            .spawn(move || serve(&jobs, &out, &shared, &*wake, Gate::Count(&done)))
             .ok();
         let slow_thread = std::thread::Builder::new()
             .name("whirl-solver-extras".into())
             .spawn(move || {
                 let unused = std::sync::Mutex::new(SweepControl::default());
-                serve(&slow_jobs, &out_slow, &unused, &*wake_slow)
+                serve(
+                    &slow_jobs,
+                    &out_slow,
+                    &unused,
+                    &*wake_slow,
+                    Gate::WaitFor(&waits),
+                )
             })
             .ok();
         Self {
             tx: Some(tx),
             tx_slow: Some(tx_slow),
+            sweeps,
             rx,
             control,
             thread,
@@ -242,16 +256,24 @@ impl Worker {
         {
             c.cancel();
         }
+        let sweep = matches!(job, Job::Sweep { .. });
         let tx = if matches!(job, Job::Extras { .. }) {
             &self.tx_slow
         } else {
             &self.tx
         };
+        if sweep {
+            self.sweeps
+                .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        }
         if let Some(tx) = tx
             && tx.send(job).is_ok()
         {
             self.pending += 1;
             self.busy_since.get_or_insert_with(Instant::now);
+        } else if sweep {
+            self.sweeps
+                .fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
         }
         (self.repaint)();
     }
@@ -284,6 +306,27 @@ impl Worker {
     /// Progress of the running sweep: speeds done, and their number.
     pub fn progress(&self) -> (usize, usize) {
         self.control.lock().map_or((0, 0), |c| c.progress())
+    }
+
+    /// Waits (off the UI: the benchmark) until `done` accepts a reply or `timeout` passes;
+    /// returns the replies received, the accepted one last.
+    pub fn wait_for(&mut self, timeout: Duration, done: impl Fn(&Reply) -> bool) -> Vec<Reply> {
+        let start = Instant::now();
+        let mut out = Vec::new();
+        while self.pending > 0 && start.elapsed() < timeout {
+            if let Ok(r) = self.rx.recv_timeout(Duration::from_millis(20)) {
+                self.pending = self.pending.saturating_sub(1);
+                let stop = done(&r);
+                out.push(r);
+                if stop {
+                    break;
+                }
+            }
+        }
+        if self.pending == 0 {
+            self.busy_since = None;
+        }
+        out
     }
 
     /// Waits (off the UI: tests and the off-screen renderer) until every queued job is answered.
@@ -321,6 +364,19 @@ impl Drop for Worker {
     }
 }
 
+/// How a solver thread takes part in running sweeps first: the sweep thread counts down
+/// the sweeps it answers, the extras thread waits until that count is zero.
+#[cfg(not(target_arch = "wasm32"))]
+enum Gate<'a> {
+    Count(&'a std::sync::atomic::AtomicUsize),
+    WaitFor(&'a std::sync::atomic::AtomicUsize),
+}
+
+/// Longest the extras thread waits for sweeps before starting anyway (a user dragging a
+/// stiffness for minutes still gets a run-up).
+#[cfg(not(target_arch = "wasm32"))]
+const EXTRAS_WAIT: Duration = Duration::from_secs(10);
+
 /// The solver thread's loop: take the newest job of each kind, solve, reply.
 #[cfg(not(target_arch = "wasm32"))]
 fn serve(
@@ -328,7 +384,14 @@ fn serve(
     out: &Sender<Reply>,
     control: &std::sync::Mutex<SweepControl>,
     wake: &(dyn Fn() + Send + Sync),
+    gate: Gate<'_>,
 ) {
+    use std::sync::atomic::Ordering;
+    let answered = |n: usize| {
+        if let Gate::Count(c) = gate {
+            c.fetch_sub(n, Ordering::SeqCst);
+        }
+    };
     let mut queue: Vec<Job> = Vec::new();
     loop {
         if queue.is_empty() {
@@ -350,6 +413,9 @@ fn serve(
             if Some(i) == last_sweep || Some(i) == last_modes || Some(i) == last_extras {
                 keep.push(j);
             } else {
+                if matches!(j, Job::Sweep { .. }) {
+                    answered(1);
+                }
                 let id = match &j {
                     Job::Sweep { id, .. } | Job::Modes { id, .. } | Job::Extras { id, .. } => *id,
                 };
@@ -367,6 +433,13 @@ fn serve(
         });
         let job = keep.remove(0);
         queue = keep;
+        if let (Gate::WaitFor(c), Job::Extras { .. }) = (&gate, &job) {
+            let until = Instant::now() + EXTRAS_WAIT;
+            while c.load(Ordering::SeqCst) > 0 && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        let is_sweep = matches!(job, Job::Sweep { .. });
         let reply = match job {
             Job::Sweep {
                 id,
@@ -395,6 +468,9 @@ fn serve(
             } => modes_at(id, &doc, speed, count),
             Job::Extras { id, doc, settings } => extras(id, &doc, &settings),
         };
+        if is_sweep {
+            answered(1);
+        }
         if out.send(reply).is_err() {
             return;
         }
@@ -931,6 +1007,38 @@ pub fn waterfall(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An edit queues its sweep and its extras together; the extras (run-up) start only once
+    /// the sweep is answered, so that they do not take half the machine from it. With a slow
+    /// sweep (300 ms of delay) the quick extras of the built-in model would otherwise come
+    /// back first.
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn extras_wait_for_the_sweep() {
+        let doc = parse_document(crate::cli::DEFAULT_MODEL, "built-in").unwrap();
+        let mut w = Worker::start(Arc::new(|| {}));
+        w.submit(Job::Sweep {
+            id: 1,
+            doc: Box::new(doc.clone()),
+            settings: Settings::default(),
+            delay: Duration::from_millis(300),
+        });
+        w.submit(Job::Extras {
+            id: 2,
+            doc: Box::new(doc),
+            settings: Settings::default(),
+        });
+        let replies = w.wait_idle(Duration::from_secs(120));
+        let at = |want: u64| {
+            replies.iter().position(|r| match r {
+                Reply::Sweep(s) => s.id == want,
+                Reply::Extras(e) => e.id == want,
+                _ => false,
+            })
+        };
+        let (sweep, extras) = (at(1).expect("a sweep"), at(2).expect("extras"));
+        assert!(sweep < extras, "extras answered before the sweep");
+    }
 
     /// What a Web Worker does with a job, done here: the wire round trip gives the same
     /// results as the solver thread, and the sweep's progress is reported.
