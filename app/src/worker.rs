@@ -799,22 +799,32 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
     };
     let top = settings.speeds.last().copied().unwrap_or(0.0);
     let crossings = analysis::order_crossings(&campbell, &settings.orders);
-    let criticals = analysis::critical_speeds_with(
-        &model,
-        &system,
-        &settings.orders,
-        &CriticalOptions {
-            max_speed: top,
-            ..CriticalOptions::default()
-        },
-    )
-    .unwrap_or_default();
-    let onsets = analysis::instability_onsets(&campbell);
     let first = settings.speeds.first().copied().unwrap_or(0.0);
     let fine = response_speeds(first, top);
-    let response = (!model.unbalances.is_empty())
-        .then(|| unbalance_response(&model, &system, &fine, &ResponseOptions::default()).ok())
-        .flatten();
+    // The critical speeds and the unbalance response side by side: the sweep's threads are
+    // done, and the critical-speed search runs on one.
+    let (criticals, response) = side_by_side(
+        || {
+            analysis::critical_speeds_with(
+                &model,
+                &system,
+                &settings.orders,
+                &CriticalOptions {
+                    max_speed: top,
+                    ..CriticalOptions::default()
+                },
+            )
+            .unwrap_or_default()
+        },
+        || {
+            (!model.unbalances.is_empty())
+                .then(|| {
+                    unbalance_response(&model, &system, &fine, &ResponseOptions::default()).ok()
+                })
+                .flatten()
+        },
+    );
+    let onsets = analysis::instability_onsets(&campbell);
     let probe = model.unbalances.first().map(|u| Probe {
         node: u.node,
         dir: 0,
@@ -834,6 +844,26 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
 }
 
 /// The 401 speeds of the unbalance response shown with a sweep.
+/// `a()` on a thread of its own beside `b()` (one after the other on wasm32, which has no
+/// threads to spawn); a panic in `a` gives its default.
+fn side_by_side<A: Send + Default, B>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B,
+) -> (A, B) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        std::thread::scope(|s| {
+            let h = s.spawn(a);
+            let rb = b();
+            (h.join().unwrap_or_default(), rb)
+        })
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (a(), b())
+    }
+}
+
 fn response_speeds(first: f64, top: f64) -> Vec<f64> {
     (0..401)
         .map(|i| first + (top - first) * i as f64 / 400.0)
