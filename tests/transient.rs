@@ -137,3 +137,32 @@ fn a_run_up_peaks_at_the_critical_speed_and_a_fast_one_later() {
         "a fast run-up peaks later: {fast} vs {slow} rad/s"
     );
 }
+
+/// A cancelled integration stops with `SolveError::Cancelled` within 256 steps of 10⁴ (the
+/// workbench stops a stale run-up this way when the model is edited again); the same
+/// options without the flag set integrate every step.
+#[test]
+fn a_cancelled_transient_stops_early() {
+    use whirl_solver::analysis::SolveError;
+    use whirl_solver::analysis::transient::Cancel;
+    let (_, model, system) = load("friswell_5_9_1");
+    let w = 4000.0 * std::f64::consts::PI / 30.0;
+    let dt = 1e-4;
+    let profile = SpeedProfile::constant(w, 1e4 * dt);
+    let cancel = Cancel::default();
+    let opts = TransientOptions {
+        dt,
+        cancel: cancel.clone(),
+        ..TransientOptions::default()
+    };
+    assert_eq!(
+        transient(&model, &system, &profile, &opts)
+            .expect("not cancelled")
+            .steps,
+        10_000
+    );
+    cancel.cancel();
+    assert!(cancel.is_cancelled());
+    let r = transient(&model, &system, &profile, &opts);
+    assert!(matches!(r, Err(SolveError::Cancelled)), "{r:?}");
+}

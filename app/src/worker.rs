@@ -21,6 +21,7 @@ use web_time::{Duration, Instant};
 use whirl_solver::analysis::response::{
     Peak, Probe, Response, ResponseOptions, peaks_refined, unbalance_response,
 };
+use whirl_solver::analysis::transient;
 use whirl_solver::analysis::{
     self, Campbell, CampbellError, CampbellOptions, CriticalOptions, CriticalSpeed, Method,
     ModeOptions, Modes, Onset, OrderCrossing, SweepControl,
@@ -195,6 +196,8 @@ pub struct Worker {
     /// the sweep would take half the machine from it (the edit-to-Campbell time is the figure
     /// a user dragging a stiffness sees).
     sweeps: Arc<std::sync::atomic::AtomicUsize>,
+    /// Stops the running extras job: a new edit makes its run-up stale.
+    extras_cancel: Arc<std::sync::Mutex<transient::Cancel>>,
     rx: Receiver<Reply>,
     control: Arc<std::sync::Mutex<SweepControl>>,
     thread: Option<JoinHandle<()>>,
@@ -218,6 +221,8 @@ impl Worker {
         let wake_slow = repaint.clone();
         let sweeps = Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let (done, waits) = (sweeps.clone(), sweeps.clone());
+        let extras_cancel = Arc::new(std::sync::Mutex::new(transient::Cancel::default()));
+        let slot = extras_cancel.clone();
         let thread = std::thread::Builder::new()
             .name("whirl-solver".into())
             .spawn(move || serve(&jobs, &out, &shared, &*wake, Gate::Count(&done)))
@@ -231,7 +236,7 @@ impl Worker {
                     &out_slow,
                     &unused,
                     &*wake_slow,
-                    Gate::WaitFor(&waits),
+                    Gate::WaitFor(&waits, &slot),
                 )
             })
             .ok();
@@ -239,6 +244,7 @@ impl Worker {
             tx: Some(tx),
             tx_slow: Some(tx_slow),
             sweeps,
+            extras_cancel,
             rx,
             control,
             thread,
@@ -257,6 +263,11 @@ impl Worker {
             c.cancel();
         }
         let sweep = matches!(job, Job::Sweep { .. });
+        if (sweep || matches!(job, Job::Extras { .. }))
+            && let Ok(c) = self.extras_cancel.lock()
+        {
+            c.cancel();
+        }
         let tx = if matches!(job, Job::Extras { .. }) {
             &self.tx_slow
         } else {
@@ -353,6 +364,9 @@ impl Worker {
 impl Drop for Worker {
     fn drop(&mut self) {
         self.cancel();
+        if let Ok(c) = self.extras_cancel.lock() {
+            c.cancel();
+        }
         self.tx = None;
         self.tx_slow = None;
         for t in [self.thread.take(), self.slow_thread.take()]
@@ -369,7 +383,12 @@ impl Drop for Worker {
 #[cfg(not(target_arch = "wasm32"))]
 enum Gate<'a> {
     Count(&'a std::sync::atomic::AtomicUsize),
-    WaitFor(&'a std::sync::atomic::AtomicUsize),
+    /// The count to wait for, and where the running extras job's stop flag is kept (a newer
+    /// edit stops it).
+    WaitFor(
+        &'a std::sync::atomic::AtomicUsize,
+        &'a std::sync::Mutex<transient::Cancel>,
+    ),
 }
 
 /// Longest the extras thread waits for sweeps before starting anyway (a user dragging a
@@ -398,6 +417,14 @@ fn serve(
             match jobs.recv() {
                 Ok(j) => queue.push(j),
                 Err(_) => return,
+            }
+        }
+        // The extras thread waits for the sweeps before it looks at its queue, so that the
+        // newest edit's extras are the ones it takes.
+        if let Gate::WaitFor(c, _) = gate {
+            let until = Instant::now() + EXTRAS_WAIT;
+            while c.load(Ordering::SeqCst) > 0 && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(5));
             }
         }
         while let Ok(j) = jobs.try_recv() {
@@ -433,12 +460,6 @@ fn serve(
         });
         let job = keep.remove(0);
         queue = keep;
-        if let (Gate::WaitFor(c), Job::Extras { .. }) = (&gate, &job) {
-            let until = Instant::now() + EXTRAS_WAIT;
-            while c.load(Ordering::SeqCst) > 0 && Instant::now() < until {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-        }
         let is_sweep = matches!(job, Job::Sweep { .. });
         let reply = match job {
             Job::Sweep {
@@ -466,7 +487,15 @@ fn serve(
                 speed,
                 count,
             } => modes_at(id, &doc, speed, count),
-            Job::Extras { id, doc, settings } => extras(id, &doc, &settings),
+            Job::Extras { id, doc, settings } => {
+                let cancel = transient::Cancel::default();
+                if let Gate::WaitFor(_, slot) = gate
+                    && let Ok(mut s) = slot.lock()
+                {
+                    *s = cancel.clone();
+                }
+                extras(id, &doc, &settings, cancel)
+            }
         };
         if is_sweep {
             answered(1);
@@ -635,7 +664,9 @@ impl WireJob {
                 settings,
                 SweepControl::default().on_progress(progress),
             ),
-            WireJob::Extras { settings, .. } => extras(id, &doc, &settings),
+            WireJob::Extras { settings, .. } => {
+                extras(id, &doc, &settings, transient::Cancel::default())
+            }
             WireJob::Modes { speed, count, .. } => modes_at(id, &doc, speed, count),
         };
         WireReply::from(reply)
@@ -901,7 +932,7 @@ pub const EXTRAS_MAX_DOFS: usize = 400;
 
 /// Run-up through the sweep's range (its waterfall, nonlinear elements included) and harmonic
 /// balance when the model has nonlinear elements (cubic bearings, rubs, squeeze films, cracks).
-pub fn extras(id: u64, doc: &Document, settings: &Settings) -> Reply {
+pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::Cancel) -> Reply {
     use whirl_solver::analysis::harmonic::{
         Direction, HarmonicOptions, harmonic_balance, peak_over_period,
     };
@@ -949,6 +980,7 @@ pub fn extras(id: u64, doc: &Document, settings: &Settings) -> Reply {
         let profile = SpeedProfile::ramp(0.0, top, duration);
         let opts = TransientOptions {
             dt,
+            cancel,
             ..TransientOptions::default()
         };
         if let Ok(r) = transient(&model, &system, &profile, &opts) {

@@ -554,7 +554,9 @@ fn the_run_up_waterfall_peaks_on_the_1x_line_near_the_critical_speed() {
         speeds: (0..=50).map(|i| top * i as f64 / 50.0).collect(),
         ..Default::default()
     };
-    let whirl::worker::Reply::Extras(ex) = whirl::worker::extras(1, &doc, &settings) else {
+    let whirl::worker::Reply::Extras(ex) =
+        whirl::worker::extras(1, &doc, &settings, Default::default())
+    else {
         panic!("extras");
     };
     let (speeds, freqs, amps) = ex.waterfall.as_ref().expect("a waterfall");

@@ -209,6 +209,9 @@ pub enum SolveError {
     /// Static analysis with a load the supports cannot carry.
     #[error("{0}")]
     Unsupported(String),
+    /// Stopped by its caller (a newer job superseded it).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// State kept between the sparse solves of a sweep, per DOF block of the system: the

@@ -183,6 +183,37 @@ pub struct TransientOptions {
     pub forces: Vec<ForceHistory>,
     /// Relative tolerance of the Newton iterations on nonlinear elements.
     pub tol: f64,
+    /// Stops the integration from another thread ([`SolveError::Cancelled`]).
+    pub cancel: Cancel,
+}
+
+/// A flag that stops a running integration when set from another thread. It takes no part in
+/// comparing options: any two are equal.
+#[derive(Clone, Default)]
+pub struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Cancel {
+    /// Asks the integration to stop; it returns within a few hundred steps.
+    pub fn cancel(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Whether [`Cancel::cancel`] has been called.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl PartialEq for Cancel {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Cancel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Cancel({})", self.is_cancelled())
+    }
 }
 
 impl Default for TransientOptions {
@@ -197,6 +228,7 @@ impl Default for TransientOptions {
             adaptive: None,
             forces: Vec::new(),
             tol: 1e-10,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -724,7 +756,12 @@ pub fn transient(
     let mut level = 0u32;
     let mut calm = 0;
     let mut qmax = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut passes = 0usize;
     loop {
+        passes += 1;
+        if passes.is_multiple_of(256) && opts.cancel.is_cancelled() {
+            return Err(SolveError::Cancelled);
+        }
         let h;
         let t1;
         match opts.adaptive {
