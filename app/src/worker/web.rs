@@ -155,6 +155,11 @@ impl Worker {
     pub fn wait_idle(&mut self, _timeout: Duration) -> Vec<Reply> {
         self.poll()
     }
+
+    /// The page cannot block: the replies ready now (whether or not `done` accepts one).
+    pub fn wait_for(&mut self, _timeout: Duration, _done: impl Fn(&Reply) -> bool) -> Vec<Reply> {
+        self.poll()
+    }
 }
 
 impl Drop for Worker {
