@@ -406,9 +406,9 @@ fn serve(
     gate: Gate<'_>,
 ) {
     use std::sync::atomic::Ordering;
-    let answered = |n: usize| {
+    let answered = || {
         if let Gate::Count(c) = gate {
-            c.fetch_sub(n, Ordering::SeqCst);
+            c.fetch_sub(1, Ordering::SeqCst);
         }
     };
     let mut queue: Vec<Job> = Vec::new();
@@ -441,7 +441,7 @@ fn serve(
                 keep.push(j);
             } else {
                 if matches!(j, Job::Sweep { .. }) {
-                    answered(1);
+                    answered();
                 }
                 let id = match &j {
                     Job::Sweep { id, .. } | Job::Modes { id, .. } | Job::Extras { id, .. } => *id,
@@ -498,7 +498,7 @@ fn serve(
             }
         };
         if is_sweep {
-            answered(1);
+            answered();
         }
         if out.send(reply).is_err() {
             return;

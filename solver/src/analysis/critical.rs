@@ -207,44 +207,43 @@ impl Default for CriticalOptions {
     }
 }
 
-/// The synchronous roots nearest Ω = 0, sparse, block by block. The problem has complex
-/// coefficients; its real form R(P) = [[Re P, −Im P], [Im P, Re P]] (2n real DOFs) has the roots
-/// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
-/// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
-/// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
-/// The roots Ω = ω/n of an undamped block with symmetric K and positive definite M (a shaft's
-/// axial or torsional chain, which no rotor term reaches) by [`eigen::undamped_modes`], far
-/// cheaper than a Krylov process on the state pencil for such a small block: the `count` lowest
-/// elastic ones and every rigid one (ω ≈ 0, which the caller drops), shapes real. None when the
-/// block is not of that kind.
-fn undamped_roots(
+/// The roots Ω = −iλ/n of a block that no rotor term reaches, from its own `count` lowest modes
+/// (those with Im λ ≥ 0 are the positive roots): an undamped block of a few hundred DOFs (a
+/// shaft's axial or torsional chain) by [`eigen::undamped_eigenpairs`], any other by the
+/// Krylov solver.
+fn own_mode_roots(
     m: &Sparse,
     c: &Sparse,
     k: &Sparse,
     order: f64,
     count: usize,
-) -> Option<Vec<(c64, Vec<c64>)>> {
-    if c.val().iter().any(|v| *v != 0.0) {
-        return None;
-    }
-    let (w2, shapes) = eigen::undamped_modes(m, k)?;
+) -> Result<Vec<(c64, Vec<c64>)>, SolveError> {
     let nb = m.nrows();
-    let rigid = 1e-12 * w2.iter().map(|w| w.abs()).fold(0.0, f64::max);
-    let mut elastic = 0;
-    let mut out = Vec::new();
-    for (j, &w2) in w2.iter().enumerate() {
-        if w2 > rigid {
-            if elastic == count {
-                break;
-            }
-            elastic += 1;
+    let scale = eigen::sparse_frequency_scale(m, k);
+    let nev = count.min(nb);
+    let pairs = match eigen::undamped_eigenpairs(m, c, k, scale, nev) {
+        Some(p) => p,
+        None => {
+            let opts = eigen::SparseOptions {
+                nev,
+                left: false,
+                ..Default::default()
+            };
+            eigen::sparse_eigenpairs(m, c, k, scale, &opts, None, None)?
         }
-        let q = (0..nb).map(|i| c64::new(shapes[(i, j)], 0.0)).collect();
-        out.push((c64::new(w2.max(0.0).sqrt() / order, 0.0), q));
-    }
-    Some(out)
+    };
+    let i = c64::new(0.0, 1.0);
+    Ok(pairs
+        .into_iter()
+        .map(|p| (-i * p.lambda / order, p.right[..nb].to_vec()))
+        .collect())
 }
 
+/// The synchronous roots nearest Ω = 0, sparse, block by block. The problem has complex
+/// coefficients; its real form R(P) = [[Re P, −Im P], [Im P, Re P]] (2n real DOFs) has the roots
+/// of P and their conjugates. An eigenvector z = [z₁; z₂] of R(P) belongs to a root of P when
+/// z₁ + iz₂ dominates z₁ − iz₂ (then q = z₁ + iz₂), and to the conjugate of one otherwise
+/// (then q = conj(z₁ − iz₂)), since R(P)[q; −iq] = [Pq; −iPq].
 fn synchronous_roots_sparse(
     system: &System,
     order: f64,
@@ -292,21 +291,7 @@ fn synchronous_roots_sparse(
         let found: Vec<(c64, Vec<c64>)> = if !speed_terms {
             // No rotor term reaches this block: P(Ω) = Q(inΩ), so the roots are the block's
             // own modes, Ω = −iλ/n, those with Im λ ≥ 0 the positive ones.
-            if let Some(roots) = undamped_roots(&m, &c, &k, order, count) {
-                roots
-            } else {
-                let scale = eigen::sparse_frequency_scale(&m, &k);
-                let opts = eigen::SparseOptions {
-                    nev: count.min(nb),
-                    left: false,
-                    ..Default::default()
-                };
-                let i = c64::new(0.0, 1.0);
-                eigen::sparse_eigenpairs(&m, &c, &k, scale, &opts, None, None)?
-                    .into_iter()
-                    .map(|p| (-i * p.lambda / order, p.right[..nb].to_vec()))
-                    .collect()
-            }
+            own_mode_roots(&m, &c, &k, order, count)?
         } else {
             real_form_roots(nb, [&a2r, &a2i, &a1r, &a1i, &a0r], count)?
         };
@@ -553,7 +538,7 @@ mod tests {
             ((-b - disc) / (2.0 * a)).sqrt(),
             ((-b + disc) / (2.0 * a)).sqrt(),
         ];
-        let roots = undamped_roots(&m, &c, &k, 2.0, 5).unwrap();
+        let roots = own_mode_roots(&m, &c, &k, 2.0, 5).unwrap();
         assert_eq!(roots.len(), 2);
         for ((w, q), w0) in roots.iter().zip(want) {
             assert!(
@@ -574,15 +559,15 @@ mod tests {
         let mc = sparse(2, &[(0, 0, ma), (0, 1, mb), (1, 0, mb), (1, 1, ma)]);
         let kd = sparse(2, &[(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0)]);
         // det = (2 − aω²)² − (1 + bω²)² = 0 ⇒ ω² = 1/(a + b) or 3/(a − b).
-        let roots = undamped_roots(&mc, &c, &kd, 1.0, 5).unwrap();
+        let roots = own_mode_roots(&mc, &c, &kd, 1.0, 5).unwrap();
         let got: Vec<f64> = roots.iter().map(|r| r.0.re * r.0.re).collect();
         assert!((got[0] - 1.0 / (ma + mb)).abs() <= 1e-13);
         assert!((got[1] - 3.0 / (ma - mb)).abs() <= 1e-13);
         // Only the lowest `count` elastic roots.
-        assert_eq!(undamped_roots(&mc, &c, &kd, 1.0, 1).unwrap().len(), 1);
+        assert_eq!(own_mode_roots(&mc, &c, &kd, 1.0, 1).unwrap().len(), 1);
         let damped = sparse(2, &[(0, 0, 1.0)]);
-        assert!(undamped_roots(&m, &damped, &k, 1.0, 5).is_none());
+        assert!(eigen::undamped_eigenpairs(&m, &damped, &k, 1.0, 5).is_none());
         let skew = sparse(2, &[(0, 0, 1.0), (0, 1, 0.5), (1, 1, 1.0)]);
-        assert!(undamped_roots(&m, &c, &skew, 1.0, 5).is_none());
+        assert!(eigen::undamped_eigenpairs(&m, &c, &skew, 1.0, 5).is_none());
     }
 }
