@@ -253,6 +253,7 @@ fn solve_block(
     mats: &[Sparse; 3],
     scale: f64,
     nev: usize,
+    at: f64,
 ) -> Result<Vec<StatePair>, SolveError> {
     if let Some(l) = st
         .last
@@ -283,6 +284,7 @@ fn solve_block(
     }
     let opts = eigen::SparseOptions {
         nev,
+        at: Some(at),
         ..Default::default()
     };
     let pairs = eigen::sparse_eigenpairs(
@@ -358,7 +360,7 @@ fn sparse_pairs(
             (false, Some(h)) if blocks.len() > 1 => (h + 2).clamp(1, full),
             _ => full,
         };
-        let pairs = solve_block(st, &mats, scale, ask)?;
+        let pairs = solve_block(st, &mats, scale, ask, sm.omega_ref)?;
         solved.push(Solved {
             block: b,
             mats,
@@ -385,7 +387,13 @@ fn sparse_pairs(
         });
         match short {
             Some(s) => {
-                s.pairs = solve_block(&mut cache.blocks[s.block], &s.mats, scale, s.full)?;
+                s.pairs = solve_block(
+                    &mut cache.blocks[s.block],
+                    &s.mats,
+                    scale,
+                    s.full,
+                    sm.omega_ref,
+                )?;
                 s.asked = s.full;
             }
             None => {

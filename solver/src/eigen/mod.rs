@@ -7,6 +7,7 @@
 
 mod band;
 mod sparse;
+mod track;
 
 pub use sparse::{ShiftPattern, SparseOptions, WarmStart, sparse_eigenpairs};
 

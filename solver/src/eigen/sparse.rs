@@ -41,6 +41,10 @@ pub struct SparseOptions {
     /// Whether to compute left eigenvectors (otherwise `left` is empty and the right vectors
     /// are only normalised).
     pub left: bool,
+    /// The sweep parameter of this problem (the reference speed of a Campbell step): with a
+    /// warm start from two solves that carried the same pairs, the eigenvalues are predicted
+    /// by a straight line through them.
+    pub at: Option<f64>,
 }
 
 impl Default for SparseOptions {
@@ -51,6 +55,7 @@ impl Default for SparseOptions {
             tol: 1e-11,
             block: 0,
             left: true,
+            at: None,
         }
     }
 }
@@ -1125,8 +1130,8 @@ fn start_block(len: usize, count: usize, warm: Option<&[Vec<c64>]>) -> Vec<Col<f
         .collect()
 }
 
-/// Warm start for [`sparse_eigenpairs`]: the right eigenvectors of a nearby problem (the
-/// previous speed of a sweep) and the Krylov dimension that converged there.
+/// Warm start for [`sparse_eigenpairs`]: the eigenpairs of a nearby problem (the previous
+/// speed of a sweep) and the Krylov dimension that converged there.
 #[derive(Debug, Clone, Default)]
 pub struct WarmStart {
     /// Right state vectors.
@@ -1136,6 +1141,52 @@ pub struct WarmStart {
     /// Krylov dimension at which to check first (where the process converged, less what the
     /// margin by which it converged suggests it could spare).
     pub dim: usize,
+    /// Left state vectors of the same pairs (empty when the solve made none).
+    pub left: Vec<Vec<c64>>,
+    /// The sweep parameter of `lambda` ([`SparseOptions::at`]).
+    at: Option<f64>,
+    /// The solve before, when this one carried its pairs in the same order (see
+    /// [`WarmStart::predict`]).
+    before: Option<Before>,
+}
+
+/// Eigenpairs expected at a new parameter ([`WarmStart::predict`]).
+struct Prediction {
+    lambda: Vec<c64>,
+    /// How far each eigenvalue may lie from its prediction (about).
+    radius: Vec<f64>,
+    right: Vec<Vec<c64>>,
+    left: Vec<Vec<c64>>,
+}
+
+/// Uncertainty, relative to its size, of an eigenvalue predicted without a line through two
+/// earlier solves: the move of a forward or backward mode over a step of a sweep from rest
+/// can be as large as the split the step opens (about 10⁻⁴ for the benchmark rotor's lowest
+/// pair at 200 rpm).
+const COLD_RADIUS: f64 = 1e-3;
+
+/// The pairs of the solve before the last: parameter, eigenvalues, right and left vectors.
+#[derive(Debug, Clone)]
+struct Before {
+    at: f64,
+    lambda: Vec<c64>,
+    right: Vec<Vec<c64>>,
+    left: Vec<Vec<c64>>,
+}
+
+/// x₁ + t(x₁ − x₀), with x₀ first turned to x₁'s phase and scaled to its norm (eigenvectors
+/// carry an arbitrary complex factor).
+fn extrapolate(x1: &[c64], x0: &[c64], t: f64) -> Vec<c64> {
+    let d: c64 = x0.iter().zip(x1).map(|(a, b)| a.conj() * b).sum();
+    let (n0, n1) = (super::vec_norm(x0), super::vec_norm(x1));
+    if !(d.norm() > 0.0 && n0 > 0.0) {
+        return x1.to_vec();
+    }
+    let f = d / d.norm() * (n1 / n0);
+    x1.iter()
+        .zip(x0)
+        .map(|(a, b)| a + (a - b * f) * t)
+        .collect()
 }
 
 /// Krylov dimensions per decade of residual, as measured on the benchmark rotors (the
@@ -1143,9 +1194,12 @@ pub struct WarmStart {
 const DIMS_PER_DECADE: f64 = 3.0;
 
 impl WarmStart {
-    fn record(&mut self, pairs: &[StatePair], scale: f64, dim: usize, worst: f64) {
+    fn record(&mut self, pairs: &[StatePair], scale: f64, dim: usize, worst: f64, at: Option<f64>) {
         self.right = pairs.iter().map(|p| p.right.clone()).collect();
+        self.left = pairs.iter().map(|p| p.left.clone()).collect();
         self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        self.at = at;
+        self.before = None;
         // `worst` = the largest residual relative to the tolerance (≤ 1 when converged). A
         // failed first check costs as much as some fifteen dimensions on small models, so the
         // next speed tries one fewer only with a margin of a decade, and about half what the
@@ -1159,12 +1213,75 @@ impl WarmStart {
         self.dim = dim.saturating_sub(spare);
     }
 
+    /// Records pairs carried from this warm start's own, in the same order (the Krylov
+    /// dimension stays, for the next solve that needs one).
+    fn record_carried(&mut self, pairs: &[StatePair], scale: f64, at: Option<f64>) {
+        let right = pairs.iter().map(|p| p.right.clone()).collect();
+        let left = pairs.iter().map(|p| p.left.clone()).collect();
+        let lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        self.before = self.at.map(|at| Before {
+            at,
+            lambda: std::mem::replace(&mut self.lambda, lambda),
+            right: std::mem::replace(&mut self.right, right),
+            left: std::mem::replace(&mut self.left, left),
+        });
+        if self.before.is_none() {
+            self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+            self.right = pairs.iter().map(|p| p.right.clone()).collect();
+            self.left = pairs.iter().map(|p| p.left.clone()).collect();
+        }
+        self.at = at;
+    }
+
+    /// The eigenvalues and state vectors (right, left) expected at parameter `at`, with the
+    /// uncertainty of each eigenvalue: on the line through the last two solves when they
+    /// carried the same pairs and `at` lies within two of their steps (uncertain by half the
+    /// move the line predicts), else the last ones (uncertain by [`COLD_RADIUS`] of their size).
+    fn predict(&self, at: Option<f64>) -> Prediction {
+        if let (Some(a), Some(a1), Some(b)) = (at, self.at, self.before.as_ref()) {
+            let step = a1 - b.at;
+            if b.lambda.len() == self.lambda.len()
+                && step != 0.0
+                && (a - a1).abs() <= 2.0 * step.abs()
+            {
+                let t = (a - a1) / step;
+                let lines = |v1: &[Vec<c64>], v0: &[Vec<c64>]| -> Vec<Vec<c64>> {
+                    v1.iter()
+                        .zip(v0)
+                        .map(|(x1, x0)| extrapolate(x1, x0, t))
+                        .collect()
+                };
+                let moves: Vec<c64> = self
+                    .lambda
+                    .iter()
+                    .zip(&b.lambda)
+                    .map(|(l1, l0)| (l1 - l0) * t)
+                    .collect();
+                return Prediction {
+                    lambda: self.lambda.iter().zip(&moves).map(|(l, d)| l + d).collect(),
+                    radius: moves.iter().map(|d| 0.5 * d.norm()).collect(),
+                    right: lines(&self.right, &b.right),
+                    left: lines(&self.left, &b.left),
+                };
+            }
+        }
+        Prediction {
+            lambda: self.lambda.clone(),
+            radius: self.lambda.iter().map(|l| COLD_RADIUS * l.norm()).collect(),
+            right: self.right.clone(),
+            left: self.left.clone(),
+        }
+    }
+
     /// Seeds the warm start with pairs found by other means (the dense undamped path), which
     /// leave no Krylov dimension to go by: the next solve checks first where a cold one would.
     pub fn seed(&mut self, pairs: &[StatePair], scale: f64) {
         self.right = pairs.iter().map(|p| p.right.clone()).collect();
+        self.left = pairs.iter().map(|p| p.left.clone()).collect();
         self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
         self.dim = 0;
+        self.at = None;
+        self.before = None;
     }
 
     /// Whether the previous eigenvalues hold a close pair (relative gap below 0.1 %), which a
@@ -1261,7 +1378,7 @@ pub fn sparse_eigenpairs(
     scale: f64,
     opts: &SparseOptions,
     pattern: Option<&ShiftPattern>,
-    start: Option<&mut WarmStart>,
+    mut start: Option<&mut WarmStart>,
 ) -> Result<Vec<StatePair>, EigenError> {
     let n = m.nrows();
     let s = opts.shift;
@@ -1286,6 +1403,18 @@ pub fn sparse_eigenpairs(
     };
     let len = 2 * n;
     let nev = opts.nev.min(n);
+    // The previous pairs carried over when the warm start has all of them with left vectors;
+    // a Krylov process when they do not converge or another mode has come nearer the shift.
+    if let Some(w) = start
+        .as_deref_mut()
+        .filter(|w| opts.left && len >= 4 * CHECK_DIM && w.carries(nev, len))
+    {
+        let got = carried_pairs(&mut op, [k, c, m], [ks, cs], scale, opts, pattern, w);
+        if let Some(pairs) = got {
+            w.record_carried(&pairs, scale, opts.at);
+            return Ok(pairs);
+        }
+    }
     // Krylov dimension before a thick restart, and what a restart keeps (real dimensions:
     // two per complex mode, plus room for the rigid-body and neighbouring Ritz values).
     let cap = 5 * nev + 24;
@@ -1346,7 +1475,7 @@ pub fn sparse_eigenpairs(
             })
             .collect();
         if let Some(w) = start {
-            w.record(&pairs, scale, right.k, worst);
+            w.record(&pairs, scale, right.k, worst, opts.at);
         }
         return Ok(pairs);
     }
@@ -1361,24 +1490,210 @@ pub fn sparse_eigenpairs(
             left,
         })
         .collect();
-    let bprod = |psi: &[c64], phi: &[c64]| -> c64 {
-        let mut acc = c64::new(0.0, 0.0);
-        for i in 0..n {
-            acc += psi[i].conj() * phi[i];
-        }
-        let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
-        for j in 0..n {
-            for p in cp[j]..cp[j + 1] {
-                acc += psi[n + ri[p]].conj() * phi[n + j] * v[p];
-            }
-        }
-        acc
-    };
+    let bprod = |psi: &[c64], phi: &[c64]| b_product(m, psi, phi);
     biorthonormalise_with(scale, &bprod, &mut pairs);
     if let Some(w) = start {
-        w.record(&pairs, scale, right.k, worst);
+        w.record(&pairs, scale, right.k, worst, opts.at);
     }
     Ok(pairs)
+}
+
+/// ψᴴBφ for the state pencil's B = [[I, 0], [0, M]].
+fn b_product(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
+    let n = m.nrows();
+    let mut acc = c64::new(0.0, 0.0);
+    for i in 0..n {
+        acc += psi[i].conj() * phi[i];
+    }
+    let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
+    for j in 0..n {
+        for p in cp[j]..cp[j + 1] {
+            acc += psi[n + ri[p]].conj() * phi[n + j] * v[p];
+        }
+    }
+    acc
+}
+
+/// Dimension of the deflated Krylov space that checks carried pairs for a nearer mode.
+const CHECK_DIM: usize = 16;
+
+impl WarmStart {
+    /// Whether the warm start holds `nev` pairs of state length `len` with left vectors.
+    fn carries(&self, nev: usize, len: usize) -> bool {
+        nev > 0
+            && self.lambda.len() == nev
+            && self.right.len() == nev
+            && self.left.len() == nev
+            && self.right.iter().chain(&self.left).all(|v| v.len() == len)
+    }
+}
+
+/// The warm start's pairs carried to this problem ([`super::track`]), biorthonormalised, or
+/// None when they do not converge, when two of them have become the same, or when the
+/// deflated check finds another mode nearer the shift than the farthest of them.
+fn carried_pairs(
+    op: &mut Operator,
+    [k, c, m]: [&Sparse; 3],
+    [ks, cs]: [f64; 2],
+    scale: f64,
+    opts: &SparseOptions,
+    pattern: &ShiftPattern,
+    warm: &WarmStart,
+) -> Option<Vec<StatePair>> {
+    let s = opts.shift;
+    let q = super::track::Quadratic { m, c, k, ks, cs };
+    let p = warm.predict(opts.at);
+    let got = super::track::carry(
+        &q,
+        pattern,
+        (&op.lu, s, opts.tol),
+        (&p.lambda, &p.radius),
+        &p.right,
+        &p.left,
+    )?;
+    // A mode that has left the upper half plane (a pair turned into two real roots) or become
+    // rigid is not the same set of candidates the Krylov solver would give.
+    if got
+        .iter()
+        .any(|g| g.lambda.im < -1e-9 * g.lambda.norm() || g.lambda.norm() <= 1e-6)
+    {
+        return None;
+    }
+    let mut pairs: Vec<StatePair> = got
+        .iter()
+        .map(|g| {
+            let (right, left) = super::track::state_vectors(&q, g);
+            StatePair {
+                lambda: g.lambda * scale,
+                right,
+                left,
+            }
+        })
+        .collect();
+    let bprod = |psi: &[c64], phi: &[c64]| b_product(m, psi, phi);
+    if !biorthonormalise_with(scale, &bprod, &mut pairs).is_empty() {
+        return None;
+    }
+    let cut = got
+        .iter()
+        .map(|g| 1.0 / (g.lambda - c64::new(s, 0.0)).norm())
+        .fold(f64::INFINITY, f64::min);
+    let (theta, resid) = nearest_outside(op, m, &pairs)?;
+    (theta + resid < cut).then_some(pairs)
+}
+
+/// |θ| of the largest non-rigid Ritz value of T on the complement of `pairs` (deflated by the
+/// spectral projector I − Σ xψᴴB over the pairs and their conjugates), with its residual: the
+/// mode nearest the shift that `pairs` do not hold. A short Arnoldi process from a fixed start.
+fn nearest_outside(op: &mut Operator, m: &Sparse, pairs: &[StatePair]) -> Option<(f64, f64)> {
+    let n = op.n;
+    let len = 2 * n;
+    // The projector in real arithmetic: ψᴴBv = φᵀv with φ = Bᵀψ̄, and each pair removes
+    // w·Re(x·φᵀv), w = 2 for a complex pair (itself and its conjugate) and 1 for a real
+    // eigenvalue. F = [Re φ, Im φ] and X = w·[Re x, −Im x] per pair: v ← v − X Fᵀv, two
+    // matrix–vector products.
+    let np = pairs.len();
+    let mut f = Mat::<f64>::zeros(len, 2 * np);
+    let mut x = Mat::<f64>::zeros(len, 2 * np);
+    let mut mt = vec![c64::new(0.0, 0.0); n];
+    for (j, p) in pairs.iter().enumerate() {
+        let wt = if p.lambda.im > 1e-9 * p.lambda.norm() {
+            2.0
+        } else {
+            1.0
+        };
+        let conj2: Vec<c64> = p.left[n..].iter().map(|z| z.conj()).collect();
+        mt.fill(c64::new(0.0, 0.0));
+        spmv_t(m, &conj2, &mut mt, c64::new(1.0, 0.0));
+        for i in 0..len {
+            let phi = if i < n { p.left[i].conj() } else { mt[i - n] };
+            f[(i, 2 * j)] = phi.re;
+            f[(i, 2 * j + 1)] = phi.im;
+            x[(i, 2 * j)] = wt * p.right[i].re;
+            x[(i, 2 * j + 1)] = -wt * p.right[i].im;
+        }
+    }
+    let mut coef = Col::<f64>::zeros(2 * np);
+    let mut project = |v: &mut [f64]| {
+        use faer::linalg::matmul::matmul;
+        use faer::reborrow::{Reborrow, ReborrowMut};
+        let mut vm = faer::MatMut::from_column_major_slice_mut(v, len, 1);
+        let mut cm = coef.as_mat_mut();
+        matmul(
+            cm.rb_mut(),
+            faer::Accum::Replace,
+            f.transpose(),
+            vm.rb(),
+            1.0,
+            faer::Par::Seq,
+        );
+        matmul(
+            vm.rb_mut(),
+            faer::Accum::Add,
+            x.as_ref(),
+            cm.rb(),
+            -1.0,
+            faer::Par::Seq,
+        );
+    };
+    let dim = CHECK_DIM.min(len - 1);
+    let mut v = Mat::<f64>::zeros(len, dim + 1);
+    let mut h = Mat::<f64>::zeros(dim + 1, dim);
+    let mut w = Col::<f64>::from_fn(len, |i| pseudo(i, 900));
+    {
+        let ws = w.try_as_col_major_mut().expect("contiguous").as_slice_mut();
+        project(ws);
+        project(ws);
+    }
+    let nw = col_norm(&w);
+    if !(nw > 0.0 && nw.is_finite()) {
+        return None;
+    }
+    v.col_mut(0).copy_from(&w * faer::Scale(1.0 / nw));
+    let mut hcol = Col::<f64>::zeros(dim + 1);
+    let mut k = dim;
+    for j in 0..dim {
+        {
+            let x = v.col(j).try_as_col_major().expect("contiguous").as_slice();
+            let y = w.try_as_col_major_mut().expect("contiguous").as_slice_mut();
+            op.apply(x, y);
+            project(y);
+        }
+        let before = col_norm(&w);
+        hcol.fill(0.0);
+        let after = orthogonalise(&v, j + 1, &mut w, &mut hcol);
+        for i in 0..=j {
+            h[(i, j)] = hcol[i];
+        }
+        h[(j + 1, j)] = after;
+        if after <= 1e-12 * before || after.is_nan() {
+            k = j + 1;
+            h[(j + 1, j)] = 0.0;
+            break;
+        }
+        v.col_mut(j + 1).copy_from(&w * faer::Scale(1.0 / after));
+    }
+    let hk = h.submatrix(0, 0, k, k).to_owned();
+    let (theta, y) = small_eigen(&hk, true)?;
+    let y = y?;
+    let tail = h[(k, k - 1)].abs();
+    let s = op.shift;
+    let mut best: Option<(f64, f64)> = None;
+    for (e, t) in theta.iter().enumerate() {
+        if t.norm() == 0.0 {
+            continue;
+        }
+        let lambda = c64::new(s, 0.0) + c64::new(1.0, 0.0) / t;
+        if lambda.norm() <= 1e-6 {
+            continue;
+        }
+        let yn = (0..k).map(|i| y[(i, e)].norm_sqr()).sum::<f64>().sqrt();
+        let resid = tail * y[(k - 1, e)].norm() / yn.max(f64::MIN_POSITIVE);
+        if best.is_none_or(|b| t.norm() > b.0) {
+            best = Some((t.norm(), resid));
+        }
+    }
+    Some(best.unwrap_or((0.0, 0.0)))
 }
 
 /// Complex y += s·Aᵀx for a real A.
@@ -1453,6 +1768,217 @@ fn left_vectors(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The lateral block of the 340-DOF benchmark rotor at reference speed `omega` (rad/s), and
+    /// its frequency scale at rest; `isotropic`: with its bearings made isotropic and without
+    /// cross-coupling (every mode at rest is then a repeated pair).
+    fn compressor_block(omega: f64, isotropic: bool) -> ([Sparse; 3], f64) {
+        use crate::model::document::Coef;
+        let mut doc = crate::bench::compressor();
+        if isotropic {
+            for b in &mut doc.bearings {
+                b.kyy = b.kxx.clone();
+                b.cyy = b.cxx.clone();
+                for c in [&mut b.kxy, &mut b.kyx, &mut b.cxy, &mut b.cyx] {
+                    *c = Coef::Constant(0.0);
+                }
+            }
+        }
+        let model = crate::model::FeModel::from_document(&doc).unwrap();
+        let system = crate::assembly::System::assemble(&model);
+        let idx = system
+            .blocks
+            .iter()
+            .max_by_key(|b| b.len())
+            .unwrap()
+            .clone();
+        let mut pos = vec![usize::MAX; system.dofs.n()];
+        for (l, &g) in idx.iter().enumerate() {
+            pos[g] = l;
+        }
+        let sm = system.at_speed(omega);
+        let mats = [&sm.m, &sm.c, &sm.k].map(|a| crate::assembly::restrict(a, &idx, &pos));
+        let rest = system.at_speed(0.0);
+        (mats, super::super::sparse_frequency_scale(&rest.m, &rest.k))
+    }
+
+    /// ‖(A − λ̂B)x‖ and ‖ψᴴ(A − λ̂B)‖ relative to ‖A‖ + |λ̂|‖B‖, for the dense state pencil.
+    fn pencil_residuals(p: &super::super::Pencil, pair: &StatePair) -> (f64, f64) {
+        let lam = pair.lambda / p.scale;
+        let n2 = p.a.nrows();
+        let size = p.a.norm_l2() + lam.norm() * p.b.norm_l2();
+        let (mut r, mut l) = (0.0, 0.0);
+        for i in 0..n2 {
+            let (mut ri, mut li) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+            for j in 0..n2 {
+                let e = c64::new(p.a[(i, j)], 0.0) - lam * p.b[(i, j)];
+                ri += e * pair.right[j];
+                let et = c64::new(p.a[(j, i)], 0.0) - lam * p.b[(j, i)];
+                li += pair.left[j].conj() * et;
+            }
+            r += ri.norm_sqr();
+            l += li.norm_sqr();
+        }
+        let (nx, ny) = (
+            super::super::vec_norm(&pair.right),
+            super::super::vec_norm(&pair.left),
+        );
+        (r.sqrt() / (size * nx), l.sqrt() / (size * ny))
+    }
+
+    /// Along a sweep the pairs are carried from speed to speed ([`carried_pairs`]) instead of a
+    /// new Krylov process, and they are the same pairs a cold Krylov solve finds: on the
+    /// benchmark rotor's lateral block, in two runs of 200 rpm steps (from rest and from 4000
+    /// rpm), the eigenvalues agree to 1e-10, both vectors are eigenvectors of the dense state
+    /// pencil, and ψᵢᴴBxⱼ = δᵢⱼ (off the diagonal to 1e-10 over the relative gap). Also with isotropic bearings, whose repeated pairs at rest are
+    /// carried as blocks.
+    #[test]
+    fn carried_pairs_are_the_pairs_a_new_solve_finds() {
+        carried_pairs_match(false);
+        carried_pairs_match(true);
+    }
+
+    fn carried_pairs_match(isotropic: bool) {
+        let rpm = std::f64::consts::PI / 30.0;
+        let (_, scale) = compressor_block(0.0, isotropic);
+        for run in [[0.0, 200.0, 400.0, 600.0], [4000.0, 4200.0, 4400.0, 4600.0]] {
+            carried_run(&run, isotropic, scale, rpm);
+        }
+    }
+
+    fn carried_run(run: &[f64], isotropic: bool, scale: f64, rpm: f64) {
+        let mut warm = WarmStart::default();
+        for (i, &speed) in run.iter().enumerate() {
+            let ([m, c, k], _) = compressor_block(speed * rpm, isotropic);
+            let opts = SparseOptions {
+                nev: 12,
+                at: Some(speed * rpm),
+                ..Default::default()
+            };
+            let pattern = ShiftPattern::new(&m, &c, &k).unwrap();
+            let got = sparse_eigenpairs(&m, &c, &k, scale, &opts, Some(&pattern), Some(&mut warm))
+                .unwrap();
+            // The first speed is a cold solve; the later ones are carried (a carried solve's
+            // record keeps the solve before, for the prediction). The one exception: the first
+            // step from rest of the rotor on anisotropic bearings, which moves its pairs about
+            // as far as they are apart, goes to the Krylov solver (still checked below).
+            let exception = i == 1 && run[0] == 0.0 && !isotropic;
+            if !exception {
+                assert_eq!(warm.before.is_some(), i > 0, "speed {speed} rpm");
+            }
+            if i == 0 {
+                continue;
+            }
+            let cold = sparse_eigenpairs(&m, &c, &k, scale, &opts, Some(&pattern), None).unwrap();
+            assert_eq!(got.len(), 12);
+            let mut a: Vec<c64> = got.iter().map(|p| p.lambda).collect();
+            let mut b: Vec<c64> = cold.iter().map(|p| p.lambda).collect();
+            for v in [&mut a, &mut b] {
+                v.sort_by(|x, y| x.im.total_cmp(&y.im));
+            }
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).norm() < 1e-10 * y.norm(), "{speed} rpm: {x} vs {y}");
+            }
+            let pencil =
+                super::super::Pencil::new(&m.to_dense(), &c.to_dense(), &k.to_dense(), scale);
+            for (i, p) in got.iter().enumerate() {
+                let (r, l) = pencil_residuals(&pencil, p);
+                assert!(
+                    r < 1e-12 && l < 1e-12,
+                    "{speed} rpm, pair {i}: {r:.1e} {l:.1e}"
+                );
+                for (j, q) in got.iter().enumerate() {
+                    let d = pencil.b_product(&p.left, &q.right);
+                    // Distinct eigenvalues' vectors are B-orthogonal to the accuracy of the
+                    // vectors (10 × the solver's tolerance) over the gap between them, which is
+                    // small for a pair just splitting from rest; a pair's own product is
+                    // normalised to 1.
+                    let (want, tol) = if i == j {
+                        (1.0, 1e-12)
+                    } else {
+                        (0.0, 1e-10 * p.lambda.norm() / (p.lambda - q.lambda).norm())
+                    };
+                    assert!(
+                        (d - c64::new(want, 0.0)).norm() < tol,
+                        "{speed} rpm: ψ{i}ᴴBx{j} = {d}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Carried pairs that are exact but not all the nearest the shift are refused: a warm start
+    /// holding the thirteen modes nearest the shift less the third gives, for twelve modes, the
+    /// twelve nearest (the third among them) as a cold solve does, and the solve records a
+    /// Krylov process, not a carried step.
+    #[test]
+    fn carried_pairs_give_way_to_a_nearer_mode() {
+        let ([m, c, k], scale) = compressor_block(3000.0 * std::f64::consts::PI / 30.0, false);
+        let pattern = ShiftPattern::new(&m, &c, &k).unwrap();
+        let opts = |nev| SparseOptions {
+            nev,
+            at: Some(1.0),
+            ..Default::default()
+        };
+        let mut thirteen =
+            sparse_eigenpairs(&m, &c, &k, scale, &opts(13), Some(&pattern), None).unwrap();
+        let s = SparseOptions::default().shift;
+        let dist = |p: &StatePair| (p.lambda / scale - c64::new(s, 0.0)).norm();
+        thirteen.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+        let third = thirteen.remove(2);
+        let mut warm = WarmStart {
+            right: thirteen.iter().map(|p| p.right.clone()).collect(),
+            left: thirteen.iter().map(|p| p.left.clone()).collect(),
+            lambda: thirteen.iter().map(|p| p.lambda / scale).collect(),
+            at: Some(1.0),
+            ..Default::default()
+        };
+        let got = sparse_eigenpairs(
+            &m,
+            &c,
+            &k,
+            scale,
+            &opts(12),
+            Some(&pattern),
+            Some(&mut warm),
+        )
+        .unwrap();
+        assert!(warm.before.is_none(), "the incomplete set was carried");
+        let cold = sparse_eigenpairs(&m, &c, &k, scale, &opts(12), Some(&pattern), None).unwrap();
+        assert!(
+            got.iter()
+                .any(|p| (p.lambda - third.lambda).norm() < 1e-10 * third.lambda.norm())
+        );
+        let mut a: Vec<f64> = got.iter().map(|p| p.lambda.im).collect();
+        let mut b: Vec<f64> = cold.iter().map(|p| p.lambda.im).collect();
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-10 * y.abs(), "{x} vs {y}");
+        }
+        // The control: the complete set of the twelve nearest is carried.
+        let mut complete = WarmStart {
+            right: cold.iter().map(|p| p.right.clone()).collect(),
+            left: cold.iter().map(|p| p.left.clone()).collect(),
+            lambda: cold.iter().map(|p| p.lambda / scale).collect(),
+            at: Some(1.0),
+            ..Default::default()
+        };
+        sparse_eigenpairs(
+            &m,
+            &c,
+            &k,
+            scale,
+            &opts(12),
+            Some(&pattern),
+            Some(&mut complete),
+        )
+        .unwrap();
+        assert!(
+            complete.before.is_some(),
+            "the complete set was not carried"
+        );
+    }
 
     /// The Hessenberg QR gives the eigenvalues faer's general eigensolver gives (to rounding
     /// relative to the largest), on a nonsymmetric Hessenberg matrix with real and complex
