@@ -1907,6 +1907,17 @@ mod tests {
         }
     }
 
+    /// A warm start holding `pairs`, as if solved at parameter 1.
+    fn warm_of(pairs: &[StatePair], scale: f64) -> WarmStart {
+        WarmStart {
+            right: pairs.iter().map(|p| p.right.clone()).collect(),
+            left: pairs.iter().map(|p| p.left.clone()).collect(),
+            lambda: pairs.iter().map(|p| p.lambda / scale).collect(),
+            at: Some(1.0),
+            ..Default::default()
+        }
+    }
+
     /// Carried pairs that are exact but not all the nearest the shift are refused: a warm start
     /// holding the thirteen modes nearest the shift less the third gives, for twelve modes, the
     /// twelve nearest (the third among them) as a cold solve does, and the solve records a
@@ -1926,23 +1937,11 @@ mod tests {
         let dist = |p: &StatePair| (p.lambda / scale - c64::new(s, 0.0)).norm();
         thirteen.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
         let third = thirteen.remove(2);
-        let mut warm = WarmStart {
-            right: thirteen.iter().map(|p| p.right.clone()).collect(),
-            left: thirteen.iter().map(|p| p.left.clone()).collect(),
-            lambda: thirteen.iter().map(|p| p.lambda / scale).collect(),
-            at: Some(1.0),
-            ..Default::default()
+        let mut warm = warm_of(&thirteen, scale);
+        let solve = |warm: &mut WarmStart| {
+            sparse_eigenpairs(&m, &c, &k, scale, &opts(12), Some(&pattern), Some(warm)).unwrap()
         };
-        let got = sparse_eigenpairs(
-            &m,
-            &c,
-            &k,
-            scale,
-            &opts(12),
-            Some(&pattern),
-            Some(&mut warm),
-        )
-        .unwrap();
+        let got = solve(&mut warm);
         assert!(warm.before.is_none(), "the incomplete set was carried");
         let cold = sparse_eigenpairs(&m, &c, &k, scale, &opts(12), Some(&pattern), None).unwrap();
         assert!(
@@ -1957,23 +1956,8 @@ mod tests {
             assert!((x - y).abs() < 1e-10 * y.abs(), "{x} vs {y}");
         }
         // The control: the complete set of the twelve nearest is carried.
-        let mut complete = WarmStart {
-            right: cold.iter().map(|p| p.right.clone()).collect(),
-            left: cold.iter().map(|p| p.left.clone()).collect(),
-            lambda: cold.iter().map(|p| p.lambda / scale).collect(),
-            at: Some(1.0),
-            ..Default::default()
-        };
-        sparse_eigenpairs(
-            &m,
-            &c,
-            &k,
-            scale,
-            &opts(12),
-            Some(&pattern),
-            Some(&mut complete),
-        )
-        .unwrap();
+        let mut complete = warm_of(&cold, scale);
+        solve(&mut complete);
         assert!(
             complete.before.is_some(),
             "the complete set was not carried"
