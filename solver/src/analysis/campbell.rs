@@ -251,23 +251,6 @@ impl Step {
     }
 }
 
-/// ψᴴBφ with B = blockdiag(I, M).
-fn bprod(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
-    let n = psi.len() / 2;
-    let mut s = c64::new(0.0, 0.0);
-    for i in 0..n {
-        s += psi[i].conj() * phi[i];
-    }
-    let (cp, ri, v) = (m.col_ptr(), m.row_idx(), m.val());
-    for j in 0..n {
-        let pj = phi[n + j];
-        for p in cp[j]..cp[j + 1] {
-            s += psi[n + ri[p]].conj() * (pj * v[p]);
-        }
-    }
-    s
-}
-
 fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
     nc2o_matrix(&a.modes, &a.m, &b.modes, &b.m)
 }
@@ -582,7 +565,7 @@ impl Sweep<'_> {
             // Coefficients of each b-vector in the cluster basis, and how much of it they hold.
             let coef = |j: usize| -> Vec<c64> {
                 cl.iter()
-                    .map(|&k| bprod(&a.m, &a.modes[k].left, &b.modes[j].right))
+                    .map(|&k| crate::eigen::b_product(&a.m, &a.modes[k].left, &b.modes[j].right))
                     .collect()
             };
             let overlap = |j: usize| -> f64 {

@@ -69,18 +69,8 @@ fn synchronous_roots(
         add_scaled(&mut a0, &r.kc, c64::new(alpha, 0.0));
     }
     let s = eigen::frequency_scale(&dense(&base.m), &dense(&base.k)) / order.max(1e-12);
-    // Companion pencil in Ω̂ = Ω/s: [[0, I], [−A0/s², −A1/s]] x = Ω̂ [[I, 0], [0, A2]] x.
-    let mut a = Mat::<c64>::zeros(2 * n, 2 * n);
-    let mut b = Mat::<c64>::zeros(2 * n, 2 * n);
-    for r in 0..n {
-        a[(r, n + r)] = c64::new(1.0, 0.0);
-        b[(r, r)] = c64::new(1.0, 0.0);
-        for c in 0..n {
-            a[(n + r, c)] = -a0[(r, c)] / (s * s);
-            a[(n + r, n + c)] = -a1[(r, c)] / s;
-            b[(n + r, n + c)] = a2[(r, c)];
-        }
-    }
+    // Companion pencil in Ω̂ = Ω/s.
+    let (a, b) = eigen::companion_pencil(&a0, &a1, &a2, s);
     let (sa, sb, u) = eigen::dense_complex_gevd(a, b)?;
     let mut out = Vec::new();
     for k in 0..2 * n {

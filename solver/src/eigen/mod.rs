@@ -9,6 +9,7 @@ mod band;
 mod sparse;
 mod track;
 
+pub(crate) use sparse::b_product;
 pub use sparse::{ShiftPattern, SparseOptions, WarmStart, sparse_eigenpairs};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -229,6 +230,29 @@ fn qz_params<T: faer::traits::ComplexField>() -> gevd::GevdParams {
     let mut p = <gevd::GevdParams as faer::Auto<T>>::auto();
     p.schur.blocking_threshold = usize::MAX;
     p
+}
+
+/// The companion pencil of a complex quadratic (μ²A₂ + μA₁ + A₀)x = 0 in μ̂ = μ/s:
+/// [[0, I], [−A₀/s², −A₁/s]] z = μ̂ [[I, 0], [0, A₂]] z with z = [x; μ̂x].
+pub(crate) fn companion_pencil(
+    a0: &Mat<c64>,
+    a1: &Mat<c64>,
+    a2: &Mat<c64>,
+    s: f64,
+) -> (Mat<c64>, Mat<c64>) {
+    let n = a0.nrows();
+    let mut a = Mat::<c64>::zeros(2 * n, 2 * n);
+    let mut b = Mat::<c64>::zeros(2 * n, 2 * n);
+    for r in 0..n {
+        a[(r, n + r)] = c64::new(1.0, 0.0);
+        b[(r, r)] = c64::new(1.0, 0.0);
+        for c in 0..n {
+            a[(n + r, c)] = -a0[(r, c)] / (s * s);
+            a[(n + r, n + c)] = -a1[(r, c)] / s;
+            b[(n + r, n + c)] = a2[(r, c)];
+        }
+    }
+    (a, b)
 }
 
 /// Eigenvalues (α, β) and right eigenvectors of a complex pencil (A, B), with the same QZ

@@ -1150,13 +1150,14 @@ pub struct WarmStart {
     before: Option<Before>,
 }
 
-/// Eigenpairs expected at a new parameter ([`WarmStart::predict`]).
-struct Prediction {
+/// Eigenpairs expected at a new parameter ([`WarmStart::predict`]); the vectors are the warm
+/// start's own when there is no line to extrapolate on.
+struct Prediction<'a> {
     lambda: Vec<c64>,
     /// How far each eigenvalue may lie from its prediction (about).
     radius: Vec<f64>,
-    right: Vec<Vec<c64>>,
-    left: Vec<Vec<c64>>,
+    right: std::borrow::Cow<'a, [Vec<c64>]>,
+    left: std::borrow::Cow<'a, [Vec<c64>]>,
 }
 
 /// Uncertainty, relative to its size, of an eigenvalue predicted without a line through two
@@ -1216,20 +1217,24 @@ impl WarmStart {
     /// Records pairs carried from this warm start's own, in the same order (the Krylov
     /// dimension stays, for the next solve that needs one).
     fn record_carried(&mut self, pairs: &[StatePair], scale: f64, at: Option<f64>) {
-        let right = pairs.iter().map(|p| p.right.clone()).collect();
-        let left = pairs.iter().map(|p| p.left.clone()).collect();
-        let lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        let lambda = std::mem::replace(
+            &mut self.lambda,
+            pairs.iter().map(|p| p.lambda / scale).collect(),
+        );
+        let right = std::mem::replace(
+            &mut self.right,
+            pairs.iter().map(|p| p.right.clone()).collect(),
+        );
+        let left = std::mem::replace(
+            &mut self.left,
+            pairs.iter().map(|p| p.left.clone()).collect(),
+        );
         self.before = self.at.map(|at| Before {
             at,
-            lambda: std::mem::replace(&mut self.lambda, lambda),
-            right: std::mem::replace(&mut self.right, right),
-            left: std::mem::replace(&mut self.left, left),
+            lambda,
+            right,
+            left,
         });
-        if self.before.is_none() {
-            self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
-            self.right = pairs.iter().map(|p| p.right.clone()).collect();
-            self.left = pairs.iter().map(|p| p.left.clone()).collect();
-        }
         self.at = at;
     }
 
@@ -1237,7 +1242,7 @@ impl WarmStart {
     /// uncertainty of each eigenvalue: on the line through the last two solves when they
     /// carried the same pairs and `at` lies within two of their steps (uncertain by half the
     /// move the line predicts), else the last ones (uncertain by [`COLD_RADIUS`] of their size).
-    fn predict(&self, at: Option<f64>) -> Prediction {
+    fn predict(&self, at: Option<f64>) -> Prediction<'_> {
         if let (Some(a), Some(a1), Some(b)) = (at, self.at, self.before.as_ref()) {
             let step = a1 - b.at;
             if b.lambda.len() == self.lambda.len()
@@ -1260,16 +1265,16 @@ impl WarmStart {
                 return Prediction {
                     lambda: self.lambda.iter().zip(&moves).map(|(l, d)| l + d).collect(),
                     radius: moves.iter().map(|d| 0.5 * d.norm()).collect(),
-                    right: lines(&self.right, &b.right),
-                    left: lines(&self.left, &b.left),
+                    right: lines(&self.right, &b.right).into(),
+                    left: lines(&self.left, &b.left).into(),
                 };
             }
         }
         Prediction {
             lambda: self.lambda.clone(),
             radius: self.lambda.iter().map(|l| COLD_RADIUS * l.norm()).collect(),
-            right: self.right.clone(),
-            left: self.left.clone(),
+            right: self.right[..].into(),
+            left: self.left[..].into(),
         }
     }
 
@@ -1499,7 +1504,7 @@ pub fn sparse_eigenpairs(
 }
 
 /// ψᴴBφ for the state pencil's B = [[I, 0], [0, M]].
-fn b_product(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
+pub(crate) fn b_product(m: &Sparse, psi: &[c64], phi: &[c64]) -> c64 {
     let n = m.nrows();
     let mut acc = c64::new(0.0, 0.0);
     for i in 0..n {
@@ -1697,12 +1702,14 @@ fn nearest_outside(op: &mut Operator, m: &Sparse, pairs: &[StatePair]) -> Option
 }
 
 /// Complex y += s·Aᵀx for a real A.
-fn spmv_t(a: &Sparse, x: &[c64], out: &mut [c64], s: c64) {
+pub(super) fn spmv_t(a: &Sparse, x: &[c64], out: &mut [c64], s: c64) {
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
     for j in 0..a.ncols() {
+        let mut acc = c64::new(0.0, 0.0);
         for p in cp[j]..cp[j + 1] {
-            out[j] += s * x[ri[p]] * v[p];
+            acc += x[ri[p]] * v[p];
         }
+        out[j] += s * acc;
     }
 }
 

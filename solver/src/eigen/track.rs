@@ -26,8 +26,8 @@
 
 use faer::{Mat, c64};
 
-use super::dense_complex_gevd;
-use super::sparse::{Factor, ShiftPattern};
+use super::sparse::{Factor, ShiftPattern, spmv_t};
+use super::{companion_pencil, dense_complex_gevd};
 use crate::assembly::Sparse;
 
 /// Predicted eigenvalues closer than this (relative to their size) are iterated as one block.
@@ -63,18 +63,6 @@ fn spmv(a: &Sparse, x: &[c64], out: &mut [c64], s: c64) {
     }
 }
 
-/// y += s·Aᵀx (complex x, y, s).
-fn spmv_t(a: &Sparse, x: &[c64], out: &mut [c64], s: c64) {
-    let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
-    for j in 0..a.ncols() {
-        let mut acc = c64::new(0.0, 0.0);
-        for p in cp[j]..cp[j + 1] {
-            acc += x[ri[p]] * v[p];
-        }
-        out[j] += s * acc;
-    }
-}
-
 fn norm(x: &[c64]) -> f64 {
     x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt()
 }
@@ -100,21 +88,19 @@ impl Quadratic<'_> {
         out
     }
 
-    /// Q(μ)x (or Q(μ)ᵀx).
-    fn apply(&self, mu: c64, x: &[c64], transpose: bool) -> Vec<c64> {
-        let [kx, cx, mx] = self.parts(x, transpose);
+    /// Q(μ)ᵀx (for a right vector the residual comes from its parts).
+    fn apply_t(&self, mu: c64, x: &[c64]) -> Vec<c64> {
+        let [kx, cx, mx] = self.parts(x, true);
         (0..self.n())
             .map(|i| kx[i] + mu * cx[i] + mu * mu * mx[i])
             .collect()
     }
 
-    /// (Ĉ + (μ + σ)M)x (or its transpose applied).
-    fn slope(&self, mu: c64, sigma: c64, x: &[c64], transpose: bool) -> Vec<c64> {
-        let one = c64::new(1.0, 0.0);
-        let mv = if transpose { spmv_t } else { spmv };
+    /// (Ĉ + (μ + σ)M)ᵀx, for a left vector (a right one has Ĉu and Mu at hand already).
+    fn slope_t(&self, mu: c64, sigma: c64, x: &[c64]) -> Vec<c64> {
         let mut out = vec![c64::new(0.0, 0.0); self.n()];
-        mv(self.c, x, &mut out, one * self.cs);
-        mv(self.m, x, &mut out, mu + sigma);
+        spmv_t(self.c, x, &mut out, c64::new(self.cs, 0.0));
+        spmv_t(self.m, x, &mut out, mu + sigma);
         out
     }
 }
@@ -203,17 +189,7 @@ fn rayleigh_ritz(
     // The linearisation [[0, I], [−K, −C]] z = μ [[I, 0], [0, M]] z, and the same for the
     // transposed matrices (whose right vectors are the left vectors b).
     let small = |kt: &Mat<c64>, ct: &Mat<c64>, mt: &Mat<c64>| {
-        let mut a = Mat::<c64>::zeros(2 * g, 2 * g);
-        let mut b = Mat::<c64>::zeros(2 * g, 2 * g);
-        for i in 0..g {
-            a[(i, g + i)] = c64::new(1.0, 0.0);
-            b[(i, i)] = c64::new(1.0, 0.0);
-            for j in 0..g {
-                a[(g + i, j)] = -kt[(i, j)];
-                a[(g + i, g + j)] = -ct[(i, j)];
-                b[(g + i, g + j)] = mt[(i, j)];
-            }
-        }
+        let (a, b) = companion_pencil(kt, ct, mt, 1.0);
         let (alpha, beta, v) = dense_complex_gevd(a, b).ok()?;
         let vals: Vec<(c64, Vec<c64>)> = (0..2 * g)
             .filter(|&e| beta[e].norm() > 1e-12 * alpha[e].norm())
@@ -466,7 +442,7 @@ fn carry_group(
                 ws = cur
                     .iter()
                     .map(|c| {
-                        let mut y = q.slope(c.lambda, sigma, &c.w, true);
+                        let mut y = q.slope_t(c.lambda, sigma, &c.w);
                         lu.solve_in_place(&mut y, true, &mut scratch_c);
                         y
                     })
@@ -504,7 +480,7 @@ fn carry_group(
                 .all(|(&r, c)| done(r, &c.u, c.lambda, false, &mut scratch_r));
             if right_ok {
                 let left_ok = cur.iter().all(|c| {
-                    let r = q.apply(c.lambda, &c.w, true);
+                    let r = q.apply_t(c.lambda, &c.w);
                     let left =
                         preconditioned(lu_s, s, (&r, &c.w, c.lambda), true, &mut scratch_r) / tol;
                     done(left, &c.w, c.lambda, true, &mut scratch_r)
