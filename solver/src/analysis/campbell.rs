@@ -657,6 +657,10 @@ impl Sweep<'_> {
         // and halving would not resolve them, only multiply the work.
         if !failed.is_empty() && depth < self.opts.max_depth {
             self.steps.push(a);
+            // The target's solution stays valid for when the halves have reached it (solved
+            // again, it cost a second eigensolution: on the 2000-node benchmark, two of them
+            // near rest, on the tracking thread).
+            self.solved.insert(target.to_bits(), b);
             let mid = 0.5 * (self.steps.last().map_or(target, |s| s.speed) + target);
             self.advance(mid, depth + 1)?;
             return self.advance(target, depth + 1);

@@ -258,20 +258,32 @@ fn dof_blocks(n: usize, mats: &[&Sparse], stamps: &[&UnitStamp]) -> Vec<Vec<usiz
 }
 
 /// The submatrix of `a` on the sorted DOF list `idx` (`pos[i]` is i's place in `idx`, or
-/// `usize::MAX`).
+/// `usize::MAX`). A sorted list keeps each column's rows in order, so the columns are copied
+/// straight over.
 pub fn restrict(a: &Sparse, idx: &[usize], pos: &[usize]) -> Sparse {
-    let mut t = Vec::new();
     let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
-    for (jl, &j) in idx.iter().enumerate() {
+    let mut col_ptr = Vec::with_capacity(idx.len() + 1);
+    let mut row_idx = Vec::new();
+    let mut val = Vec::new();
+    col_ptr.push(0);
+    for &j in idx {
         for p in cp[j]..cp[j + 1] {
             let il = pos[ri[p]];
             if il != usize::MAX {
-                t.push(Triplet::new(il, jl, v[p]));
+                row_idx.push(il);
+                val.push(v[p]);
             }
         }
+        col_ptr.push(row_idx.len());
     }
-    SparseColMat::try_new_from_triplets(idx.len(), idx.len(), &t)
-        .expect("restricted triplets lie inside the block")
+    let sym = faer::sparse::SymbolicSparseColMat::new_checked(
+        idx.len(),
+        idx.len(),
+        col_ptr,
+        None,
+        row_idx,
+    );
+    SparseColMat::new(sym, val)
 }
 
 /// 6×6 (or 12×12) rotation: rows of `r` are local axes; q_local = T·q_global.
@@ -510,17 +522,18 @@ impl System {
 
     fn speed_matrices(&self, omega_ref: f64, rotor_terms: bool) -> SpeedMatrices {
         let n = self.dofs.n();
-        let mut m = triplets(&self.m, 1.0);
-        let mut c = triplets(&self.c, 1.0);
-        let mut k = triplets(&self.k, 1.0);
+        let m = [(&self.m, 1.0)];
+        let mut c: Vec<(&Sparse, f64)> = vec![(&self.c, 1.0)];
+        let mut k: Vec<(&Sparse, f64)> = vec![(&self.k, 1.0)];
         for (j, r) in self.rotors.iter().enumerate() {
             let w = self.rotor_speed(j, omega_ref);
             if rotor_terms && w != 0.0 {
-                c.extend(triplets(&r.g, w));
-                k.extend(triplets(&r.kc, w));
+                c.push((&r.g, w));
+                k.push((&r.kc, w));
             }
         }
         let mut clamped = Vec::new();
+        let mut extra: [Vec<(usize, usize, f64)>; 3] = Default::default();
         for st in &self.bearings {
             let b = &self.bearing_tables[st.bearing];
             let (coefs, outside) = b.coefs_at(self.rotor_speed(b.rotor, omega_ref).abs());
@@ -533,24 +546,67 @@ impl System {
                     continue;
                 }
                 let dst = match target {
-                    Target::M => &mut m,
-                    Target::C => &mut c,
-                    Target::K => &mut k,
+                    Target::M => &mut extra[0],
+                    Target::C => &mut extra[1],
+                    Target::K => &mut extra[2],
                 };
-                dst.extend(trips.iter().map(|&(i, j, w)| Triplet::new(i, j, w * v)));
+                dst.extend(trips.iter().map(|&(i, j, w)| (i, j, w * v)));
             }
         }
-        let build = |t: &[Triplet<usize, usize, f64>]| {
-            SparseColMat::try_new_from_triplets(n, n, t).expect("triplets lie inside the matrix")
-        };
+        let [em, ec, ek] = &mut extra;
         SpeedMatrices {
             omega_ref,
-            m: build(&m),
-            c: build(&c),
-            k: build(&k),
+            m: sum_scaled(n, &m, em),
+            c: sum_scaled(n, &c, ec),
+            k: sum_scaled(n, &k, ek),
             clamped_bearings: clamped,
         }
     }
+}
+
+/// Σ wᵢ·Aᵢ plus the entries (row, column, value) of `extra` (which it sorts), repeated
+/// positions added up: the pattern is the union of the terms' patterns, as from triplets, but
+/// built column by column without sorting the whole matrix (a sweep assembles every speed).
+pub fn sum_scaled(n: usize, terms: &[(&Sparse, f64)], extra: &mut [(usize, usize, f64)]) -> Sparse {
+    extra.sort_unstable_by_key(|e| (e.1, e.0));
+    let nnz: usize = terms.iter().map(|(a, _)| a.row_idx().len()).sum::<usize>() + extra.len();
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::with_capacity(nnz);
+    let mut val = Vec::with_capacity(nnz);
+    let mut acc = vec![0.0; n];
+    let mut mark = vec![usize::MAX; n];
+    let mut rows: Vec<usize> = Vec::new();
+    let mut e = 0;
+    col_ptr.push(0);
+    for j in 0..n {
+        rows.clear();
+        let mut add = |i: usize, v: f64| {
+            if mark[i] != j {
+                mark[i] = j;
+                acc[i] = 0.0;
+                rows.push(i);
+            }
+            acc[i] += v;
+        };
+        for (a, w) in terms {
+            let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+            for p in cp[j]..cp[j + 1] {
+                add(ri[p], w * v[p]);
+            }
+        }
+        while e < extra.len() && extra[e].1 == j {
+            add(extra[e].0, extra[e].2);
+            e += 1;
+        }
+        rows.sort_unstable();
+        for &i in &rows {
+            row_idx.push(i);
+            val.push(acc[i]);
+        }
+        col_ptr.push(row_idx.len());
+    }
+    let sym = faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+    SparseColMat::new(sym, val)
 }
 
 /// The triplets of a sparse matrix, scaled.
@@ -655,4 +711,84 @@ fn bearing_stamp(model: &FeModel, dofs: &DofMap, bi: usize, b: &Bearing) -> Bear
         ));
     }
     BearingStamp { bearing: bi, parts }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The benchmark compressor (cross-coupled, speed-dependent bearings) assembled.
+    fn compressor() -> (FeModel, System) {
+        let model = FeModel::from_document(&crate::bench::compressor()).expect("benchmark model");
+        let system = System::assemble(&model);
+        (model, system)
+    }
+
+    /// The speed matrices, summed column by column, against the same terms added up by faer's
+    /// triplet assembly: the same pattern, and the same values to rounding.
+    #[test]
+    fn speed_matrices_are_the_sums_of_their_terms() {
+        let (_, system) = compressor();
+        let n = system.dofs.n();
+        for omega in [0.0, 700.0] {
+            let sm = system.at_speed(omega);
+            let mut t: [Vec<Triplet<usize, usize, f64>>; 3] =
+                [&system.m, &system.c, &system.k].map(|a| triplets(a, 1.0));
+            for (j, r) in system.rotors.iter().enumerate() {
+                let w = system.rotor_speed(j, omega);
+                if w != 0.0 {
+                    t[1].extend(triplets(&r.g, w));
+                    t[2].extend(triplets(&r.kc, w));
+                }
+            }
+            for st in &system.bearings {
+                let b = &system.bearing_tables[st.bearing];
+                let (coefs, _) = b.coefs_at(system.rotor_speed(b.rotor, omega).abs());
+                for (ci, target, trips) in &st.parts {
+                    let v = coefs.0[*ci];
+                    if v == 0.0 {
+                        continue;
+                    }
+                    let at = match target {
+                        Target::M => 0,
+                        Target::C => 1,
+                        Target::K => 2,
+                    };
+                    t[at].extend(trips.iter().map(|&(i, j, w)| Triplet::new(i, j, w * v)));
+                }
+            }
+            for (got, t) in [&sm.m, &sm.c, &sm.k].into_iter().zip(&t) {
+                let want = SparseColMat::try_new_from_triplets(n, n, t).unwrap();
+                assert_eq!(got.col_ptr(), want.col_ptr(), "{omega} rad/s");
+                assert_eq!(got.row_idx(), want.row_idx(), "{omega} rad/s");
+                let big = want.val().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for (x, y) in got.val().iter().zip(want.val()) {
+                    assert!((x - y).abs() <= 1e-14 * big, "{omega} rad/s: {x} vs {y}");
+                }
+            }
+        }
+    }
+
+    /// A block's submatrix holds exactly the block's rows and columns of the matrix.
+    #[test]
+    fn restrict_keeps_the_block_entries() {
+        let (_, system) = compressor();
+        let sm = system.at_speed(500.0);
+        let d = sm.k.to_dense();
+        let mut pos = vec![usize::MAX; system.dofs.n()];
+        for idx in &system.blocks {
+            for (l, &g) in idx.iter().enumerate() {
+                pos[g] = l;
+            }
+            let sub = restrict(&sm.k, idx, &pos).to_dense();
+            for (r, &i) in idx.iter().enumerate() {
+                for (c, &j) in idx.iter().enumerate() {
+                    assert_eq!(sub[(r, c)], d[(i, j)]);
+                }
+            }
+            for &g in idx {
+                pos[g] = usize::MAX;
+            }
+        }
+    }
 }

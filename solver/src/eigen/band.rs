@@ -45,6 +45,27 @@ impl Scalar for c64 {
     }
 }
 
+/// Right-hand sides for factors of scalar `T`: `T` itself, or complex ones for real factors.
+pub(crate) trait Rhs<T>:
+    Copy
+    + Default
+    + PartialEq
+    + std::ops::SubAssign
+    + std::ops::Mul<T, Output = Self>
+    + std::ops::Div<T, Output = Self>
+{
+}
+
+impl<T, R> Rhs<T> for R where
+    R: Copy
+        + Default
+        + PartialEq
+        + std::ops::SubAssign
+        + std::ops::Mul<T, Output = R>
+        + std::ops::Div<T, Output = R>
+{
+}
+
 /// A symmetric ordering of a square pattern and its bandwidths in that ordering.
 #[derive(Debug, Clone)]
 pub(crate) struct BandPlan {
@@ -277,8 +298,9 @@ impl<T: Scalar> BandLu<T> {
         Some(f)
     }
 
-    /// Solves A x = b in place (b in the plan's numbering).
-    pub fn solve(&self, b: &mut [T]) {
+    /// Solves A x = b in place (b in the plan's numbering). The right-hand side may be complex
+    /// for real factors: both its parts in one pass over the factors.
+    pub fn solve<R: Rhs<T>>(&self, b: &mut [R]) {
         let (n, kl) = (self.n, self.kl);
         for j in 0..n {
             let p = self.piv[j];
@@ -286,12 +308,12 @@ impl<T: Scalar> BandLu<T> {
                 b.swap(j, p);
             }
             let bj = b[j];
-            if bj != T::default() {
+            if bj != R::default() {
                 let base = self.at(j, j);
                 let km = kl.min(n - 1 - j);
                 let l = &self.ab[base + 1..=base + km];
                 for (x, l) in b[j + 1..=j + km].iter_mut().zip(l) {
-                    *x -= *l * bj;
+                    *x -= bj * *l;
                 }
             }
         }
@@ -299,19 +321,19 @@ impl<T: Scalar> BandLu<T> {
         for j in (0..n).rev() {
             let bj = b[j] / self.ab[self.at(j, j)];
             b[j] = bj;
-            if bj != T::default() {
+            if bj != R::default() {
                 let i0 = j.saturating_sub(w);
                 let base = self.at(i0, j);
                 let u = &self.ab[base..base + (j - i0)];
                 for (x, u) in b[i0..j].iter_mut().zip(u) {
-                    *x -= *u * bj;
+                    *x -= bj * *u;
                 }
             }
         }
     }
 
     /// Solves Aᵀ x = b in place (the plain transpose, no conjugation).
-    pub fn solve_transpose(&self, b: &mut [T]) {
+    pub fn solve_transpose<R: Rhs<T>>(&self, b: &mut [R]) {
         let (n, kl) = (self.n, self.kl);
         let w = self.kl + self.ku;
         for j in 0..n {
@@ -320,7 +342,7 @@ impl<T: Scalar> BandLu<T> {
             let u = &self.ab[base..base + (j - i0)];
             let mut acc = b[j];
             for (x, u) in b[i0..j].iter().zip(u) {
-                acc -= *u * *x;
+                acc -= *x * *u;
             }
             b[j] = acc / self.ab[self.at(j, j)];
         }
@@ -330,7 +352,7 @@ impl<T: Scalar> BandLu<T> {
             let l = &self.ab[base + 1..=base + km];
             let mut acc = b[j];
             for (x, l) in b[j + 1..=j + km].iter().zip(l) {
-                acc -= *l * *x;
+                acc -= *x * *l;
             }
             b[j] = acc;
             let p = self.piv[j];

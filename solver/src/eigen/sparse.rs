@@ -165,6 +165,40 @@ where
     }
 }
 
+impl Factor<f64> {
+    /// x ← Q⁻¹x (`transpose`: Q⁻ᵀ) for a complex x and real factors: both parts in one pass
+    /// over the factors.
+    pub(crate) fn solve_complex(&self, x: &mut [c64], transpose: bool, scratch: &mut Vec<c64>) {
+        match self {
+            Factor::Band(lu, plan) => {
+                scratch.clear();
+                scratch.extend(plan.order.iter().map(|&o| x[o]));
+                if transpose {
+                    lu.solve_transpose(scratch);
+                } else {
+                    lu.solve(scratch);
+                }
+                for (new, &old) in plan.order.iter().enumerate() {
+                    x[old] = scratch[new];
+                }
+            }
+            Factor::Sparse(lu) => {
+                let n = x.len();
+                let mut b =
+                    Mat::<f64>::from_fn(n, 2, |i, j| if j == 0 { x[i].re } else { x[i].im });
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, b.as_mut());
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, b.as_mut());
+                }
+                for (i, z) in x.iter_mut().enumerate() {
+                    *z = c64::new(b[(i, 0)], b[(i, 1)]);
+                }
+            }
+        }
+    }
+}
+
 impl std::fmt::Debug for ShiftPattern {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ShiftPattern")

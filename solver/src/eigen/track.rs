@@ -255,26 +255,22 @@ fn rayleigh_ritz(
 fn preconditioned(
     lu_s: &Factor<f64>,
     s: f64,
-    (r, x, mu): (&[c64], &[c64], c64),
+    (mut r, x, mu): (Vec<c64>, &[c64], c64),
     transpose: bool,
-    scratch: &mut Vec<f64>,
+    scratch: &mut Vec<c64>,
 ) -> f64 {
-    let mut re: Vec<f64> = r.iter().map(|z| z.re).collect();
-    let mut im: Vec<f64> = r.iter().map(|z| z.im).collect();
-    lu_s.solve_in_place(&mut re, transpose, scratch);
-    lu_s.solve_in_place(&mut im, transpose, scratch);
-    let y = re.iter().zip(&im).map(|(a, b)| a * a + b * b).sum::<f64>();
-    y.sqrt() * (1.0 + s * s).sqrt() / (norm(x) * (1.0 + mu.norm_sqr()).sqrt())
+    lu_s.solve_complex(&mut r, transpose, scratch);
+    norm(&r) * (1.0 + s * s).sqrt() / (norm(x) * (1.0 + mu.norm_sqr()).sqrt())
 }
 
 /// The right residual of a carried pair relative to the tolerance.
-fn right_residual(lu_s: &Factor<f64>, s: f64, c: &Carried, scratch: &mut Vec<f64>) -> f64 {
+fn right_residual(lu_s: &Factor<f64>, s: f64, c: &Carried, scratch: &mut Vec<c64>) -> f64 {
     let mu = c.lambda;
     let [kx, cx, mx] = &c.parts;
     let r: Vec<c64> = (0..c.u.len())
         .map(|i| kx[i] + mu * cx[i] + mu * mu * mx[i])
         .collect();
-    preconditioned(lu_s, s, (&r, &c.u, mu), false, scratch)
+    preconditioned(lu_s, s, (r, &c.u, mu), false, scratch)
 }
 
 /// What rounding leaves of the residual of x with eigenvalue μ (as [`preconditioned`]
@@ -456,7 +452,7 @@ fn carry_group(
             best = best.min(worst);
             let res: Vec<f64> = cur
                 .iter()
-                .map(|c| right_residual(lu_s, s, c, &mut scratch_r) / tol)
+                .map(|c| right_residual(lu_s, s, c, &mut scratch_c) / tol)
                 .collect();
             worst = res.iter().copied().fold(0.0, f64::max);
             if !worst.is_finite() {
@@ -482,7 +478,7 @@ fn carry_group(
                 let left_ok = cur.iter().all(|c| {
                     let r = q.apply_t(c.lambda, &c.w);
                     let left =
-                        preconditioned(lu_s, s, (&r, &c.w, c.lambda), true, &mut scratch_r) / tol;
+                        preconditioned(lu_s, s, (r, &c.w, c.lambda), true, &mut scratch_c) / tol;
                     done(left, &c.w, c.lambda, true, &mut scratch_r)
                 });
                 if left_ok {
