@@ -205,6 +205,19 @@ impl<T: Scalar> Fill<'_, T> {
     }
 }
 
+/// [`BandLu::eliminate`] as a SIMD operation: compiled for each vector width, run with the
+/// widest the machine has.
+struct Eliminate<'a, T>(&'a mut BandLu<T>);
+
+impl<T: Scalar> pulp::WithSimd for Eliminate<'_, T> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> bool {
+        self.0.eliminate()
+    }
+}
+
 /// LU factors of a banded matrix with row interchanges, in LAPACK band storage: column j
 /// holds rows j − kl − ku ..= j + kl (the upper part widened by kl for the pivoting fill).
 #[derive(Debug, Clone)]
@@ -250,6 +263,15 @@ impl<T: Scalar> BandLu<T> {
             ab,
             piv: vec![0; n],
         };
+        let ok = pulp::Arch::new().dispatch(Eliminate(&mut f));
+        ok.then_some(f)
+    }
+
+    /// The elimination of [`BandLu::factor`] on the filled band; false at a vanishing pivot.
+    #[inline(always)]
+    fn eliminate(&mut self) -> bool {
+        let f = self;
+        let (n, kl, ku, ld) = (f.n, f.kl, f.ku, f.ld);
         let zero = T::default();
         let mut ju = 0usize;
         for j in 0..n {
@@ -264,7 +286,7 @@ impl<T: Scalar> BandLu<T> {
                 }
             }
             if !(best > 0.0 && best.is_finite()) {
-                return None;
+                return false;
             }
             f.piv[j] = j + p;
             ju = ju.max((j + ku + p).min(n - 1));
@@ -295,7 +317,7 @@ impl<T: Scalar> BandLu<T> {
                 }
             }
         }
-        Some(f)
+        true
     }
 
     /// Solves A x = b in place (b in the plan's numbering). The right-hand side may be complex
