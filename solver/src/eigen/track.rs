@@ -400,9 +400,6 @@ fn carry_group(
     let g = cur.len();
     let mut worst = f64::INFINITY;
     let mut before = f64::INFINITY;
-    // The smallest residual so far: near the floor a group's residual can alternate between
-    // two levels from step to step.
-    let mut best = f64::INFINITY;
     let one = c64::new(1.0, 0.0);
     for _ in 0..FACTORS {
         let sigma = cur.iter().map(|c| c.lambda).sum::<c64>() / g as f64;
@@ -449,7 +446,6 @@ fn carry_group(
             }
             cur = rayleigh_ritz(q, &us, &ws, &targets)?;
             before = worst;
-            best = best.min(worst);
             let res: Vec<f64> = cur
                 .iter()
                 .map(|c| right_residual(lu_s, s, c, &mut scratch_c) / tol)
@@ -459,16 +455,16 @@ fn carry_group(
                 return None;
             }
             // Converged: within the tolerance; or stalled (the last step made less than its
-            // share of progress) within a decade of it; or making no progress at all below
-            // what rounding can leave of the residual of this vector. On large models that
-            // floor lies above the tolerance for some modes, and the Krylov solver stops at
-            // its own floor too.
+            // share of progress) within a decade of it; or below what rounding can leave of the
+            // residual of this vector, where no further step could show progress. On large
+            // models that floor lies above the tolerance for most modes (on the 2000-node
+            // benchmark, up to 800 times; the first step usually lands below it), and the
+            // Krylov solver stops at its own floor too.
             let stalled = worst > CONTRACTION * before;
-            let flat = worst > 0.5 * before.min(best);
             let done = |r: f64, x: &[c64], mu: c64, transpose: bool, scratch: &mut Vec<f64>| {
                 r <= 1.0
                     || (stalled && r <= FLOOR)
-                    || (flat && r * tol <= rounding_floor(q, lu_s, s, (x, mu), transpose, scratch))
+                    || r * tol <= rounding_floor(q, lu_s, s, (x, mu), transpose, scratch)
             };
             let right_ok = res
                 .iter()
