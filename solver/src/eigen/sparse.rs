@@ -133,6 +133,26 @@ pub(crate) enum Factor<T> {
     Sparse(Box<Lu<usize, T>>),
 }
 
+/// x ← A⁻¹x (`transpose`: A⁻ᵀx) with banded factors of A, x in the original numbering.
+fn band_solve<T: Scalar, R: super::band::Rhs<T>>(
+    lu: &BandLu<T>,
+    plan: &BandPlan,
+    x: &mut [R],
+    transpose: bool,
+    scratch: &mut Vec<R>,
+) {
+    scratch.clear();
+    scratch.extend(plan.order.iter().map(|&o| x[o]));
+    if transpose {
+        lu.solve_transpose(scratch);
+    } else {
+        lu.solve(scratch);
+    }
+    for (new, &old) in plan.order.iter().enumerate() {
+        x[old] = scratch[new];
+    }
+}
+
 impl<T> Factor<T>
 where
     T: Scalar + faer::traits::ComplexField,
@@ -140,18 +160,7 @@ where
     /// x ← Q⁻¹x (`transpose`: x ← Q⁻ᵀx).
     pub(crate) fn solve_in_place(&self, x: &mut [T], transpose: bool, scratch: &mut Vec<T>) {
         match self {
-            Factor::Band(lu, plan) => {
-                scratch.clear();
-                scratch.extend(plan.order.iter().map(|&o| x[o]));
-                if transpose {
-                    lu.solve_transpose(scratch);
-                } else {
-                    lu.solve(scratch);
-                }
-                for (new, &old) in plan.order.iter().enumerate() {
-                    x[old] = scratch[new];
-                }
-            }
+            Factor::Band(lu, plan) => band_solve(lu, plan, x, transpose, scratch),
             Factor::Sparse(lu) => {
                 let n = x.len();
                 let xm = faer::MatMut::from_column_major_slice_mut(x, n, 1);
@@ -170,18 +179,7 @@ impl Factor<f64> {
     /// over the factors.
     pub(crate) fn solve_complex(&self, x: &mut [c64], transpose: bool, scratch: &mut Vec<c64>) {
         match self {
-            Factor::Band(lu, plan) => {
-                scratch.clear();
-                scratch.extend(plan.order.iter().map(|&o| x[o]));
-                if transpose {
-                    lu.solve_transpose(scratch);
-                } else {
-                    lu.solve(scratch);
-                }
-                for (new, &old) in plan.order.iter().enumerate() {
-                    x[old] = scratch[new];
-                }
-            }
+            Factor::Band(lu, plan) => band_solve(lu, plan, x, transpose, scratch),
             Factor::Sparse(lu) => {
                 let n = x.len();
                 let mut b =
