@@ -1228,10 +1228,7 @@ const DIMS_PER_DECADE: f64 = 3.0;
 
 impl WarmStart {
     fn record(&mut self, pairs: &[StatePair], scale: f64, dim: usize, worst: f64, at: Option<f64>) {
-        self.right = pairs.iter().map(|p| p.right.clone()).collect();
-        self.left = pairs.iter().map(|p| p.left.clone()).collect();
-        self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
-        self.at = at;
+        self.hold(pairs, scale, at);
         self.before = None;
         // `worst` = the largest residual relative to the tolerance (≤ 1 when converged). A
         // failed first check costs as much as some fifteen dimensions on small models, so the
@@ -1249,25 +1246,26 @@ impl WarmStart {
     /// Records pairs carried from this warm start's own, in the same order (the Krylov
     /// dimension stays, for the next solve that needs one).
     fn record_carried(&mut self, pairs: &[StatePair], scale: f64, at: Option<f64>) {
-        let lambda = std::mem::replace(
-            &mut self.lambda,
-            pairs.iter().map(|p| p.lambda / scale).collect(),
+        self.before = self.hold(pairs, scale, at);
+    }
+
+    /// Holds `pairs` (solved at parameter `at`) in place of the current ones, which it returns
+    /// when they had a parameter.
+    fn hold(&mut self, pairs: &[StatePair], scale: f64, at: Option<f64>) -> Option<Before> {
+        let lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        let right = pairs.iter().map(|p| p.right.clone()).collect();
+        let left = pairs.iter().map(|p| p.left.clone()).collect();
+        let (lambda, right, left) = (
+            std::mem::replace(&mut self.lambda, lambda),
+            std::mem::replace(&mut self.right, right),
+            std::mem::replace(&mut self.left, left),
         );
-        let right = std::mem::replace(
-            &mut self.right,
-            pairs.iter().map(|p| p.right.clone()).collect(),
-        );
-        let left = std::mem::replace(
-            &mut self.left,
-            pairs.iter().map(|p| p.left.clone()).collect(),
-        );
-        self.before = self.at.map(|at| Before {
+        std::mem::replace(&mut self.at, at).map(|at| Before {
             at,
             lambda,
             right,
             left,
-        });
-        self.at = at;
+        })
     }
 
     /// The eigenvalues and state vectors (right, left) expected at parameter `at`, with the
@@ -1313,11 +1311,8 @@ impl WarmStart {
     /// Seeds the warm start with pairs found by other means (the dense undamped path), which
     /// leave no Krylov dimension to go by: the next solve checks first where a cold one would.
     pub fn seed(&mut self, pairs: &[StatePair], scale: f64) {
-        self.right = pairs.iter().map(|p| p.right.clone()).collect();
-        self.left = pairs.iter().map(|p| p.left.clone()).collect();
-        self.lambda = pairs.iter().map(|p| p.lambda / scale).collect();
+        self.hold(pairs, scale, None);
         self.dim = 0;
-        self.at = None;
         self.before = None;
     }
 

@@ -17,10 +17,11 @@
 //! A pair is accepted by the Krylov solver's own criterion, ‖(A − sB)⁻¹(A − μB)x‖ ≤ tol‖x‖
 //! for the state vector x = [u; μu] and the solver's real shift s, which reads
 //! ‖Q(s)⁻¹Q(μ)u‖·√(1 + s²) ≤ tol·‖u‖·√(1 + |μ|²), applied to the true residual (the Krylov
-//! solver tests its Ritz estimate), or when the residual has stopped falling at the rounding
-//! floor of its vector. On the 2000-node benchmark the Krylov solver's own accepted pairs have
-//! true residuals of up to 1.3·10⁵ tol (a nearly defective pair of casing modes, whose carried
-//! residual stalls at 5·10³ tol); on the 340-DOF rotor every carried pair meets the tolerance.
+//! solver tests its Ritz estimate), or when the residual lies below the rounding floor of its
+//! vector, where no further step could show progress. On the 2000-node benchmark the Krylov
+//! solver's own accepted pairs have true residuals of up to 1.3·10⁵ tol (a nearly defective
+//! pair of casing modes, whose carried residual stops near 10⁴ tol, below its floor of
+//! 4·10⁵ tol); on the 340-DOF rotor every carried pair meets the tolerance.
 //! Whether the carried pairs are still the ones nearest the shift (no other mode has come
 //! closer) is checked by the caller ([`super::sparse`]).
 
@@ -308,9 +309,8 @@ fn rounding_floor(
 const FLOOR: f64 = 10.0;
 
 /// Residual (relative to the tolerance) below which a slow step is taken as the approach to the
-/// rounding floor rather than a poor shift, and the iteration goes on with the same factors;
-/// also the largest that a residual stuck at its rounding floor may be and count as converged
-/// (up to 230 on casing modes of the 2000-node benchmark, whose floor lies at 800).
+/// rounding floor rather than a poor shift, and the iteration goes on with the same factors
+/// (casing modes of the 2000-node benchmark have floors of up to 800).
 const NEAR: f64 = 1e3;
 
 /// The displacement parts (the first or the second half) of state vectors, orthonormalised.
