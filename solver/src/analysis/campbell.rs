@@ -395,6 +395,9 @@ fn near_clusters(modes: &[Mode]) -> Vec<Vec<usize>> {
 /// [`assign`], then clusters matched as subspaces: a group of near-equal modes at the step's
 /// start whose members failed, and a group of the same size at its end whose total NC2O
 /// overlap (per mode) passes the threshold, are matched one-to-one inside the pair of groups.
+/// Groups are formed greedily and need not come out the same at both ends (four modes within
+/// 1 % at rest, two pairs of two a step later): the failed members of a group then go to as
+/// many unmatched modes at the end that lie near them, on the same overlap test.
 fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> Vec<Option<usize>> {
     let mut m = assign(n, threshold);
     let ca = near_clusters(&a.modes);
@@ -403,6 +406,19 @@ fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> V
         .iter()
         .filter(|g| g.len() > 1 && g.iter().any(|&i| m[i].is_none()))
         .collect();
+    // Mean overlap per mode of rows `ga` with columns `gb`, and the one-to-one match inside.
+    let inside = |ga: &[usize], gb: &[usize]| -> (f64, Vec<Option<usize>>) {
+        let sub: Vec<Vec<f64>> = ga
+            .iter()
+            .map(|&i| gb.iter().map(|&j| n[i][j]).collect())
+            .collect();
+        let overlap = sub.iter().flatten().sum::<f64>() / ga.len() as f64;
+        let matched = assign(&sub, 0.0)
+            .into_iter()
+            .map(|j| j.map(|j| gb[j]))
+            .collect();
+        (overlap, matched)
+    };
     for ga in todo {
         let taken: Vec<usize> = m.iter().flatten().copied().collect();
         let cur = m.clone();
@@ -414,28 +430,33 @@ fn assign_with_clusters(a: &Step, b: &Step, n: &[Vec<f64>], threshold: f64) -> V
                         .iter()
                         .all(|j| !taken.contains(j) || ga.iter().any(|&i| cur[i] == Some(*j)))
             })
-            .map(|gb| {
-                (
-                    ga.iter()
-                        .map(|&i| gb.iter().map(|&j| n[i][j]).sum::<f64>())
-                        .sum::<f64>()
-                        / ga.len() as f64,
-                    gb,
-                )
-            })
-            .max_by(|x, y| x.0.total_cmp(&y.0));
-        if let Some((overlap, gb)) = best
+            .map(|gb| (inside(ga, gb), gb))
+            .max_by(|x, y| x.0.0.total_cmp(&y.0.0));
+        if let Some(((overlap, matched), _)) = best
             && overlap >= threshold
         {
-            for &i in ga {
-                m[i] = None;
+            for (&i, j) in ga.iter().zip(matched) {
+                m[i] = j;
             }
-            let sub: Vec<Vec<f64>> = ga
-                .iter()
-                .map(|&i| gb.iter().map(|&j| n[i][j]).collect())
-                .collect();
-            for (k, j) in assign(&sub, 0.0).into_iter().enumerate() {
-                m[ga[k]] = j.map(|j| gb[j]);
+            continue;
+        }
+        let failed: Vec<usize> = ga.iter().copied().filter(|&i| m[i].is_none()).collect();
+        let near: Vec<usize> = (0..b.modes.len())
+            .filter(|j| !taken.contains(j))
+            .filter(|&j| {
+                failed.iter().any(|&i| {
+                    let li = a.modes[i].lambda;
+                    (b.modes[j].lambda - li).norm() <= 1e-2 * li.norm()
+                })
+            })
+            .collect();
+        if failed.len() < 2 || near.len() != failed.len() {
+            continue;
+        }
+        let (overlap, matched) = inside(&failed, &near);
+        if overlap >= threshold {
+            for (&i, j) in failed.iter().zip(matched) {
+                m[i] = j;
             }
         }
     }
@@ -895,8 +916,9 @@ pub fn campbell(
         veer_ref: Default::default(),
     };
     // The speeds of the list are independent: worker threads solve them (thread t takes every
-    // T-th run of RUN consecutive speeds, warm-starting from its own previous one, which is the
-    // neighbouring speed but at the start of a run) while this thread tracks them in order.
+    // T-th run of about RUN consecutive speeds, warm-starting from its own previous one, which
+    // is the neighbouring speed but at the start of a run) while this thread tracks them in
+    // order.
     // Bounded channels keep only a few steps' eigenvectors alive at a time, whatever the
     // length of the sweep. With one thread (or on wasm32, which cannot spawn one) the tracking
     // solves each speed itself.
@@ -916,6 +938,13 @@ pub fn campbell(
     let control = opts.control.clone().unwrap_or_default();
     control.total.store(speeds.len(), Ordering::Relaxed);
     control.done.store(0, Ordering::Relaxed);
+    // Runs of about RUN speeds, as many for every thread and of lengths within one of each
+    // other, so that no thread is left solving the last run alone; `owner[i]`: who solves i.
+    let rest = speeds.len() - 1;
+    let runs = threads * rest.div_ceil(threads * RUN).max(1);
+    let owner: Vec<usize> = (0..speeds.len())
+        .map(|i| (i.saturating_sub(1) * runs / rest.max(1)) % threads)
+        .collect();
     if opts.threads == 1 || cfg!(target_arch = "wasm32") {
         for (i, &s) in speeds.iter().enumerate() {
             if control.is_cancelled() {
@@ -933,15 +962,14 @@ pub fn campbell(
                 let mo = &mode_opts;
                 let mut cache = seed.clone();
                 let control = &control;
+                let owner = &owner;
                 scope.spawn(move || {
                     let mine = speeds
                         .iter()
                         .enumerate()
-                        .filter(|(i, _)| (i / RUN) % threads == t);
+                        .skip(1)
+                        .filter(|(i, _)| owner[*i] == t);
                     for (_, &s) in mine {
-                        if s == speeds[0] {
-                            continue;
-                        }
                         if control.is_cancelled() {
                             break;
                         }
@@ -958,7 +986,7 @@ pub fn campbell(
                     return Err(CampbellError::Cancelled);
                 }
                 if i > 0 {
-                    let st = inbox[(i / RUN) % threads].recv().unwrap_or_else(|_| {
+                    let st = inbox[owner[i]].recv().unwrap_or_else(|_| {
                         Err(SolveError::Unsupported("a solver thread stopped".into()))
                     })?;
                     sw.solved.insert(s.to_bits(), st);
@@ -1104,4 +1132,86 @@ pub fn order_crossings(c: &Campbell, orders: &[f64]) -> Vec<OrderCrossing> {
             .then(a.speed.total_cmp(&b.speed))
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::modes::EnergyShares;
+
+    fn step(lambdas: &[c64]) -> Step {
+        let modes = lambdas
+            .iter()
+            .map(|&lambda| Mode {
+                lambda,
+                wd: lambda.im,
+                wn: lambda.norm(),
+                zeta: -lambda.re / lambda.norm(),
+                log_dec: 0.0,
+                rigid_body: false,
+                whirl: Whirl::Fw,
+                orbits: Vec::new(),
+                energy: EnergyShares {
+                    rotors: Vec::new(),
+                    stator: 0.0,
+                    lateral: 1.0,
+                    axial: 0.0,
+                    torsional: 0.0,
+                },
+                residual: 0.0,
+                shape: Vec::new(),
+                right: Vec::new(),
+                left: Vec::new(),
+            })
+            .collect::<Vec<_>>();
+        let curve = vec![None; modes.len()];
+        Step {
+            speed: 0.0,
+            m: Sparse::try_new_from_triplets(0, 0, &[]).expect("empty"),
+            modes,
+            curve,
+        }
+    }
+
+    /// The 2000-node benchmark's first step from rest: four modes within 1 % at rest (one
+    /// group), two pairs a step later; the lower pair's shapes mix (NC2O 0.6 and 0.5, below
+    /// the threshold), the upper pair's match. The mixing pair is matched as a subspace, by
+    /// its larger entries, instead of failing (which halved the step twice).
+    #[test]
+    fn a_group_that_splits_is_matched_by_its_failed_members() {
+        let c = |re: f64, im: f64| c64::new(re, im);
+        let a = step(&[
+            c(-14.45, 2559.5),
+            c(-22.73, 2565.6),
+            c(-5.0, 2578.0),
+            c(-5.1, 2578.3),
+        ]);
+        let b = step(&[
+            c(-23.90, 2556.5),
+            c(-13.37, 2568.5),
+            c(-5.0, 2578.1),
+            c(-5.1, 2578.4),
+        ]);
+        assert_eq!(near_clusters(&a.modes), vec![vec![0, 1, 2, 3]]);
+        assert_eq!(near_clusters(&b.modes), vec![vec![0, 1], vec![2, 3]]);
+        let n = vec![
+            vec![0.49, 0.60, 0.0, 0.0],
+            vec![0.60, 0.49, 0.0, 0.0],
+            vec![0.0, 0.0, 0.99, 0.01],
+            vec![0.0, 0.0, 0.01, 0.99],
+        ];
+        assert_eq!(assign(&n, 0.7), vec![None, None, Some(2), Some(3)]);
+        let m = assign_with_clusters(&a, &b, &n, 0.7);
+        assert_eq!(m, vec![Some(1), Some(0), Some(2), Some(3)]);
+        // The subspace must hold the failed modes: with their shapes gone elsewhere (overlap
+        // 0.3 per mode), they still fail.
+        let weak = vec![
+            vec![0.15, 0.15, 0.0, 0.0],
+            vec![0.15, 0.15, 0.0, 0.0],
+            vec![0.0, 0.0, 0.99, 0.01],
+            vec![0.0, 0.0, 0.01, 0.99],
+        ];
+        let m = assign_with_clusters(&a, &b, &weak, 0.7);
+        assert_eq!(m, vec![None, None, Some(2), Some(3)]);
+    }
 }
