@@ -236,6 +236,25 @@ struct Step {
     m: Sparse,
     modes: Vec<Mode>,
     curve: Vec<Option<usize>>,
+    /// B·φ and |ψᴴBφ| of the modes with this speed's mass matrix, once formed (for the NC2O
+    /// of the step that ends here, kept for the one that starts here).
+    own: Option<Own>,
+}
+
+/// B·φ of each mode with its own speed's B, and |ψᴴBφ|.
+struct Own {
+    bphi: Vec<Vec<c64>>,
+    norm: Vec<f64>,
+}
+
+fn own_of(modes: &[&Mode], m: &Sparse) -> Own {
+    let bphi: Vec<Vec<c64>> = modes.iter().map(|md| apply_b(m, &md.right)).collect();
+    let norm = modes
+        .iter()
+        .zip(&bphi)
+        .map(|(md, bp)| inner(&md.left, bp).norm())
+        .collect();
+    Own { bphi, norm }
 }
 
 impl Step {
@@ -248,11 +267,25 @@ impl Step {
             md.orbits = Vec::new();
         }
         self.m = Sparse::try_new_from_triplets(0, 0, &[]).expect("empty matrix");
+        self.own = None;
     }
 }
 
-fn nc2o(a: &Step, b: &Step) -> Vec<Vec<f64>> {
-    nc2o_matrix(&a.modes, &a.m, &b.modes, &b.m)
+/// The NC2O matrix of a step, its modes' vectors split by the system's DOF blocks; forms (and
+/// keeps) each end's B·φ where it is missing.
+fn nc2o(a: &mut Step, b: &mut Step, blocks: &[Vec<usize>]) -> Vec<Vec<f64>> {
+    for st in [&mut *a, &mut *b] {
+        if st.own.is_none() {
+            let refs: Vec<&Mode> = st.modes.iter().collect();
+            st.own = Some(own_of(&refs, &st.m));
+        }
+    }
+    let (am, bm): (Vec<&Mode>, Vec<&Mode>) = (a.modes.iter().collect(), b.modes.iter().collect());
+    nc2o_of(
+        (&am, &a.m, a.own.as_ref()),
+        (&bm, &b.m, b.own.as_ref()),
+        blocks,
+    )
 }
 
 /// Whether two sparse matrices are equal (same pattern and values).
@@ -264,38 +297,147 @@ fn same_sparse(a: &Sparse, b: &Sparse) -> bool {
 /// solved with the same pencil scale.
 pub fn nc2o_matrix(a: &[Mode], ma: &Sparse, b: &[Mode], mb: &Sparse) -> Vec<Vec<f64>> {
     let (a, b): (Vec<&Mode>, Vec<&Mode>) = (a.iter().collect(), b.iter().collect());
-    nc2o_of(&a, ma, &b, mb)
+    nc2o_of((&a, ma, None), (&b, mb, None), &[])
 }
 
-/// [`nc2o_matrix`] of modes held anywhere.
-fn nc2o_of(a: &[&Mode], ma: &Sparse, b: &[&Mode], mb: &Sparse) -> Vec<Vec<f64>> {
-    // B·φ once per vector and mass matrix (once per vector when the mass matrix is the same
-    // at both speeds, as it is unless a bearing adds speed-dependent mass); every entry is
-    // then an inner product, all of them taken as one real matrix product.
-    let bphi = |m: &Sparse, modes: &[&Mode]| -> Vec<Vec<c64>> {
-        modes.iter().map(|md| apply_b(m, &md.right)).collect()
-    };
-    let same_m = same_sparse(ma, mb);
-    let ba_b = bphi(ma, b);
-    let bb_a = bphi(mb, a);
-    let ab = cross(&a.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &ba_b);
-    let ba = cross(&b.iter().map(|m| &m.left[..]).collect::<Vec<_>>(), &bb_a);
-    // |ψᴴBφ| of each mode with its own speed's B (`bphi` holds B·φ at the other speed's).
-    let own = |modes: &[&Mode], bphi: &[Vec<c64>], m: &Sparse| -> Vec<f64> {
+/// The block of `blocks` (DOF groups that no matrix couples, [`System::blocks`]) that holds
+/// every nonzero entry of a mode's state vectors, or None (entries in two blocks, or none).
+fn block_of(md: &Mode, block_of_dof: &[usize]) -> Option<usize> {
+    let n = block_of_dof.len();
+    let zero = c64::new(0.0, 0.0);
+    let (r, l) = (&md.right, &md.left);
+    let mut found = None;
+    for (i, &k) in block_of_dof.iter().enumerate() {
+        if r[i] != zero || r[n + i] != zero || l[i] != zero || l[n + i] != zero {
+            if found.is_some_and(|f| f != k) {
+                return None;
+            }
+            found = Some(k);
+        }
+    }
+    found
+}
+
+/// The rows of each block's modes, and each mode's block, when every mode of `a` and `b`
+/// lies in one block of two or more (the modes of a block-wise sparse solve).
+struct Split {
+    rows: Vec<Vec<usize>>,
+    of_a: Vec<usize>,
+    of_b: Vec<usize>,
+}
+
+fn split(a: &[&Mode], b: &[&Mode], blocks: &[Vec<usize>]) -> Option<Split> {
+    let n = a.first().map_or(0, |m| m.right.len() / 2);
+    if blocks.len() < 2 || blocks.iter().map(Vec::len).sum::<usize>() != n {
+        return None;
+    }
+    let mut block_of_dof = vec![0; n];
+    for (k, idx) in blocks.iter().enumerate() {
+        for &d in idx {
+            *block_of_dof.get_mut(d)? = k;
+        }
+    }
+    let of = |modes: &[&Mode]| -> Option<Vec<usize>> {
         modes
             .iter()
-            .zip(bphi)
-            .map(|(md, bp)| {
-                if same_m {
-                    inner(&md.left, bp).norm()
-                } else {
-                    inner(&md.left, &apply_b(m, &md.right)).norm()
-                }
+            .map(|m| {
+                (m.right.len() == 2 * n && m.left.len() == 2 * n)
+                    .then(|| block_of(m, &block_of_dof))
+                    .flatten()
             })
             .collect()
     };
-    let da = own(a, &bb_a, ma);
-    let db = own(b, &ba_b, mb);
+    let (of_a, of_b) = (of(a)?, of(b)?);
+    let rows = blocks
+        .iter()
+        .map(|idx| {
+            idx.iter()
+                .copied()
+                .chain(idx.iter().map(|d| n + d))
+                .collect()
+        })
+        .collect();
+    Some(Split { rows, of_a, of_b })
+}
+
+/// [`cross`] of vectors that each lie in one block: zero across blocks, and inside a block
+/// taken over its rows only (the lateral block of the 2000-node benchmark holds two thirds
+/// of the rows, and most of the modes).
+fn cross_split(
+    psi: &[&[c64]],
+    of_psi: &[usize],
+    x: &[Vec<c64>],
+    of_x: &[usize],
+    rows: &[Vec<usize>],
+) -> Vec<Vec<c64>> {
+    let mut out = vec![vec![c64::new(0.0, 0.0); x.len()]; psi.len()];
+    for (k, r) in rows.iter().enumerate() {
+        let is: Vec<usize> = (0..psi.len()).filter(|&i| of_psi[i] == k).collect();
+        let js: Vec<usize> = (0..x.len()).filter(|&j| of_x[j] == k).collect();
+        if is.is_empty() || js.is_empty() {
+            continue;
+        }
+        let p: Vec<&[c64]> = is.iter().map(|&i| psi[i]).collect();
+        let q: Vec<&[c64]> = js.iter().map(|&j| &x[j][..]).collect();
+        let g = cross_on(&p, &q, Some(r));
+        for (ii, &i) in is.iter().enumerate() {
+            for (jj, &j) in js.iter().enumerate() {
+                out[i][j] = g[ii][jj];
+            }
+        }
+    }
+    out
+}
+
+/// One end of an NC2O step: its modes, mass matrix, and their [`Own`] where formed already.
+type End<'a> = (&'a [&'a Mode], &'a Sparse, Option<&'a Own>);
+
+/// [`nc2o_matrix`] of modes held anywhere, split by `blocks` where the modes allow.
+fn nc2o_of((a, ma, oa): End, (b, mb, ob): End, blocks: &[Vec<usize>]) -> Vec<Vec<f64>> {
+    // B·φ once per vector and mass matrix: when the mass matrix is the same at both speeds
+    // (unless a bearing adds speed-dependent mass), each end's own B·φ, which the step before
+    // or after shares. Every entry is then an inner product, all of them taken as one real
+    // matrix product.
+    let same_m = same_sparse(ma, mb);
+    let (oa_new, ob_new);
+    let oa = match oa {
+        Some(o) => o,
+        None => {
+            oa_new = own_of(a, ma);
+            &oa_new
+        }
+    };
+    let ob = match ob {
+        Some(o) => o,
+        None => {
+            ob_new = own_of(b, mb);
+            &ob_new
+        }
+    };
+    let bphi = |m: &Sparse, modes: &[&Mode]| -> Vec<Vec<c64>> {
+        modes.iter().map(|md| apply_b(m, &md.right)).collect()
+    };
+    let (ba_b_new, bb_a_new);
+    // B at a's speed times b's vectors, and B at b's speed times a's.
+    let (ba_b, bb_a) = if same_m {
+        (&ob.bphi, &oa.bphi)
+    } else {
+        ba_b_new = bphi(ma, b);
+        bb_a_new = bphi(mb, a);
+        (&ba_b_new, &bb_a_new)
+    };
+    let (a_left, b_left): (Vec<&[c64]>, Vec<&[c64]>) = (
+        a.iter().map(|m| &m.left[..]).collect(),
+        b.iter().map(|m| &m.left[..]).collect(),
+    );
+    let (ab, ba) = match split(a, b, blocks) {
+        Some(sp) => (
+            cross_split(&a_left, &sp.of_a, ba_b, &sp.of_b, &sp.rows),
+            cross_split(&b_left, &sp.of_b, bb_a, &sp.of_a, &sp.rows),
+        ),
+        None => (cross(&a_left, ba_b), cross(&b_left, bb_a)),
+    };
+    let (da, db) = (&oa.norm, &ob.norm);
     (0..a.len())
         .map(|i| {
             (0..b.len())
@@ -307,16 +449,33 @@ fn nc2o_of(a: &[&Mode], ma: &Sparse, b: &[&Mode], mb: &Sparse) -> Vec<Vec<f64>> 
 
 /// ψᵢᴴxⱼ for all i, j, as one real matrix product of the stacked real and imaginary parts.
 fn cross(psi: &[&[c64]], x: &[Vec<c64>]) -> Vec<Vec<c64>> {
-    let len = psi.first().map_or(0, |p| p.len());
-    let (np, nx) = (psi.len(), x.len());
-    let split = |v: &[&[c64]]| {
-        faer::Mat::<f64>::from_fn(len, 2 * v.len(), |r, c| {
-            let z = v[c % v.len()][r];
-            if c < v.len() { z.re } else { z.im }
-        })
-    };
     let xs: Vec<&[c64]> = x.iter().map(|v| &v[..]).collect();
-    let (p, q) = (split(psi), split(&xs));
+    cross_on(psi, &xs, None)
+}
+
+/// [`cross`] over the entries `rows` only (all when None).
+fn cross_on(psi: &[&[c64]], x: &[&[c64]], rows: Option<&[usize]>) -> Vec<Vec<c64>> {
+    let len = rows.map_or(psi.first().map_or(0, |p| p.len()), <[usize]>::len);
+    let (np, nx) = (psi.len(), x.len());
+    // Real parts in the first columns, imaginary parts in the next: one pass per vector.
+    let split = |v: &[&[c64]]| {
+        let mut buf = vec![0.0; len * 2 * v.len()];
+        let (re, im) = buf.split_at_mut(len * v.len());
+        for ((src, re), im) in v.iter().zip(re.chunks_mut(len)).zip(im.chunks_mut(len)) {
+            let mut put = |k: usize, z: c64| {
+                re[k] = z.re;
+                im[k] = z.im;
+            };
+            match rows {
+                Some(t) => t.iter().enumerate().for_each(|(k, &r)| put(k, src[r])),
+                None => src.iter().enumerate().for_each(|(k, &z)| put(k, z)),
+            }
+        }
+        buf
+    };
+    let (pb, qb) = (split(psi), split(x));
+    let p = faer::MatRef::from_column_major_slice(&pb, len, 2 * np);
+    let q = faer::MatRef::from_column_major_slice(&qb, len, 2 * nx);
     let g = p.transpose() * q;
     (0..np)
         .map(|i| {
@@ -530,6 +689,7 @@ fn solve_step(
         m: sm.m,
         modes,
         curve,
+        own: None,
     })
 }
 
@@ -647,6 +807,8 @@ impl Sweep<'_> {
                     self.mode_opts.orbit_fraction,
                     a.speed,
                 );
+                // The rotated vectors' B·φ are formed anew.
+                a.own = None;
                 let md = &mut a.modes[k];
                 md.right = r;
                 md.left = l;
@@ -666,7 +828,7 @@ impl Sweep<'_> {
         let mut b = self.solve(target)?;
         let mut a = self.steps.pop().expect("a first step");
         self.align_clusters(&mut a, &b);
-        let n = nc2o(&a, &b);
+        let n = nc2o(&mut a, &mut b, &self.system.blocks);
         let mut m = assign_with_clusters(&a, &b, &n, self.opts.threshold);
         let tracked = self.opts.modes;
         let failed: Vec<usize> = (0..a.modes.len())
@@ -725,7 +887,11 @@ impl Sweep<'_> {
             // s[x][y]: NC2O of curve x's reference with mode j_y. One 2×2 product when both
             // references share a mass matrix (no speed-dependent mass), else entry by entry.
             let s = if same_sparse(m1, m2) {
-                nc2o_of(&[r1, r2], m1, &[&b.modes[j1], &b.modes[j2]], &b.m)
+                nc2o_of(
+                    (&[r1, r2], m1, None),
+                    (&[&b.modes[j1], &b.modes[j2]], &b.m, None),
+                    &self.system.blocks,
+                )
             } else {
                 let one = |r: &Mode, mr: &Sparse, j: usize| {
                     nc2o_matrix(std::slice::from_ref(r), mr, &b.modes[j..=j], &b.m)[0][0]
@@ -1170,6 +1336,7 @@ mod tests {
             m: Sparse::try_new_from_triplets(0, 0, &[]).expect("empty"),
             modes,
             curve,
+            own: None,
         }
     }
 

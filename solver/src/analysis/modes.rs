@@ -585,15 +585,16 @@ fn make_mode(
     let residual = quadratic_residual(sm, lambda, &q, k_norm);
     let mut full = system.dofs.expand(&q);
     // Normalise: largest translation (or, if none, largest component) real and equal to 1.
+    // (Compared by squared modulus: a modulus costs a `hypot` per component.)
     let pick = |only_trans: bool| {
         full.iter()
             .enumerate()
             .filter(|(i, _)| !only_trans || i % 6 < 3)
-            .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
+            .max_by(|a, b| a.1.norm_sqr().total_cmp(&b.1.norm_sqr()))
             .map(|(i, v)| (i, *v))
     };
     let (_, big) = pick(true)
-        .filter(|(_, v)| v.norm() > 0.0)
+        .filter(|(_, v)| v.norm_sqr() > 0.0)
         .or_else(|| pick(false))
         .unwrap_or((0, c64::new(1.0, 0.0)));
     let factor = if big.norm() > 0.0 {
@@ -711,20 +712,14 @@ fn energy_shares(model: &FeModel, system: &System, full: &[c64]) -> EnergyShares
             Some(r) => {
                 rotors[r] += total;
                 // Split the node's motion into axial, torsional and lateral parts along e.
+                // The axial part of the motion is (e·t)e, whose energy with f is
+                // Re(conj(e·t)·(e·f)) for the real e; the same for torsion with the rotations.
                 let e = model.rotors[r].frame.e;
                 let t = [q[0], q[1], q[2]];
                 let w = [q[3], q[4], q[5]];
                 let (ta, wa) = (dot(e, t), dot(e, w));
-                let ax: Vec<c64> = (0..3)
-                    .map(|i| ta * e[i])
-                    .chain((0..3).map(|_| c64::new(0.0, 0.0)))
-                    .collect();
-                let tr: Vec<c64> = (0..3)
-                    .map(|_| c64::new(0.0, 0.0))
-                    .chain((0..3).map(|i| wa * e[i]))
-                    .collect();
-                let ea = e_of(&ax, f);
-                let et = e_of(&tr, f);
+                let ea = (ta.conj() * dot(e, [f[0], f[1], f[2]])).re;
+                let et = (wa.conj() * dot(e, [f[3], f[4], f[5]])).re;
                 axial += ea;
                 torsional += et;
                 lateral += total - ea - et;
