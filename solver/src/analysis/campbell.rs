@@ -1096,16 +1096,12 @@ pub fn campbell(
     .clamp(1, speeds.len());
     let window = opts.modes + opts.margin;
     let mode_opts = sw.mode_opts.clone();
-    // The first speed here: its solver state (the symbolic analyses, and the blocks no speed
-    // term touches, which need no second solve) seeds every thread.
-    let first_step = solve_step(model, system, &mode_opts, window, speeds[0], &mut sw.cache)?;
-    sw.solved.insert(speeds[0].to_bits(), first_step);
-    let seed = sw.cache.clone();
     let control = opts.control.clone().unwrap_or_default();
     control.total.store(speeds.len(), Ordering::Relaxed);
     control.done.store(0, Ordering::Relaxed);
-    // Runs of about RUN speeds, as many for every thread and of lengths within one of each
-    // other, so that no thread is left solving the last run alone; `owner[i]`: who solves i.
+    // Runs of about RUN speeds after the first, as many for every thread and of lengths within
+    // one of each other, so that no thread is left solving the last run alone; `owner[i]`:
+    // who solves i (the first speed goes with the first run).
     let rest = speeds.len() - 1;
     let runs = threads * rest.div_ceil(threads * RUN).max(1);
     let owner: Vec<usize> = (0..speeds.len())
@@ -1121,25 +1117,27 @@ pub fn campbell(
         }
     } else {
         std::thread::scope(|scope| -> Result<(), CampbellError> {
+            // Every thread starts on its own (its symbolic analyses, and the blocks that no
+            // speed term touches, which it then solves only once), all at the same time; the
+            // first speed's solver state also comes back, for the solves of this thread (when
+            // a step is halved).
+            type Solved = Result<(Step, Option<SparseCache>), SolveError>;
             let mut inbox = Vec::with_capacity(threads);
             for t in 0..threads {
-                let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Step, SolveError>>(RUN + 2);
+                let (tx, rx) = std::sync::mpsc::sync_channel::<Solved>(RUN + 2);
                 inbox.push(rx);
                 let mo = &mode_opts;
-                let mut cache = seed.clone();
                 let control = &control;
                 let owner = &owner;
                 scope.spawn(move || {
-                    let mine = speeds
-                        .iter()
-                        .enumerate()
-                        .skip(1)
-                        .filter(|(i, _)| owner[*i] == t);
-                    for (_, &s) in mine {
+                    let mut cache = SparseCache::default();
+                    let mine = speeds.iter().enumerate().filter(|(i, _)| owner[*i] == t);
+                    for (i, &s) in mine {
                         if control.is_cancelled() {
                             break;
                         }
-                        let r = solve_step(model, system, mo, window, s, &mut cache);
+                        let r = solve_step(model, system, mo, window, s, &mut cache)
+                            .map(|st| (st, (i == 0).then(|| cache.clone())));
                         let failed = r.is_err();
                         if tx.send(r).is_err() || failed {
                             break;
@@ -1151,12 +1149,13 @@ pub fn campbell(
                 if control.is_cancelled() {
                     return Err(CampbellError::Cancelled);
                 }
-                if i > 0 {
-                    let st = inbox[owner[i]].recv().unwrap_or_else(|_| {
-                        Err(SolveError::Unsupported("a solver thread stopped".into()))
-                    })?;
-                    sw.solved.insert(s.to_bits(), st);
+                let (st, cache) = inbox[owner[i]].recv().unwrap_or_else(|_| {
+                    Err(SolveError::Unsupported("a solver thread stopped".into()))
+                })?;
+                if let Some(c) = cache {
+                    sw.cache = c;
                 }
+                sw.solved.insert(s.to_bits(), st);
                 sw.track(i, s)?;
                 control.finished(i + 1);
             }

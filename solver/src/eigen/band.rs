@@ -25,6 +25,8 @@ pub(crate) trait Scalar:
     fn mag(self) -> f64;
     /// The multiplicative identity.
     fn one() -> Self;
+    /// Whether complex (the sparse refactorisation keeps one template per kind).
+    const COMPLEX: bool;
 }
 
 impl Scalar for f64 {
@@ -34,6 +36,7 @@ impl Scalar for f64 {
     fn one() -> Self {
         1.0
     }
+    const COMPLEX: bool = false;
 }
 
 impl Scalar for c64 {
@@ -43,6 +46,7 @@ impl Scalar for c64 {
     fn one() -> Self {
         c64::new(1.0, 0.0)
     }
+    const COMPLEX: bool = true;
 }
 
 /// Right-hand sides for factors of scalar `T`: `T` itself, or complex ones for real factors.

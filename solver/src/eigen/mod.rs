@@ -6,6 +6,7 @@
 //! eigenvalues, which are dropped.
 
 mod band;
+mod relu;
 mod sparse;
 mod track;
 

@@ -15,12 +15,12 @@
 //! Everything runs in real arithmetic (T is real for a real shift): a complex mode is a
 //! conjugate pair of Ritz values of the real block-Hessenberg matrix.
 
-use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Col, Conj, Mat, c64};
+use faer::{Col, Mat, c64};
 
 use super::band::{BandLu, BandPlan, Scalar};
+use super::relu::{Csc, Relu, Template};
 use super::{EigenError, StatePair, biorthonormalise_with};
 use crate::assembly::{Sparse, triplets};
 
@@ -108,6 +108,23 @@ fn spmv(a: &Sparse, x: &[f64], out: &mut [f64], s: f64) {
 /// The sparsity pattern of Q(λ) = K̂ + λĈ + λ²M with its symbolic LU analysis, made once and
 /// reused for every factorisation of a sweep (the pattern does not change with speed or with
 /// λ, only the values).
+/// A template slot: the last template, replaced when its pivots no longer hold (shared by
+/// the threads of a sweep, which each hold a copy of the pattern).
+#[derive(Clone, Default)]
+struct Slot(std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<Template>>>>);
+
+impl Slot {
+    fn get(&self) -> Option<std::sync::Arc<Template>> {
+        self.0.lock().ok().and_then(|g| g.clone())
+    }
+
+    fn set(&self, t: std::sync::Arc<Template>) {
+        if let Ok(mut g) = self.0.lock() {
+            *g = Some(t);
+        }
+    }
+}
+
 #[derive(Clone)]
 pub struct ShiftPattern {
     symbolic: SymbolicLu<usize>,
@@ -115,6 +132,11 @@ pub struct ShiftPattern {
     row_idx: Vec<usize>,
     /// The banded ordering, where the band is narrow enough to factorise in band form.
     band: Option<std::sync::Arc<BandPlan>>,
+    /// The fill-reducing column order of the sparse LU (COLAMD).
+    col_order: Vec<usize>,
+    /// The structure and pivots of the last real and the last complex sparse LU that chose its
+    /// own pivots, which later factorisations reuse ([`super::relu`]).
+    templates: [Slot; 2],
 }
 
 /// Whether to factorise in band form: when the band is narrow and mostly filled. A single
@@ -130,7 +152,7 @@ fn banded(plan: &BandPlan, nnz: usize) -> bool {
 /// LU factors of Q(σ) or Q(λ) for the eigensolver: banded where the pattern allows.
 pub(crate) enum Factor<T> {
     Band(BandLu<T>, std::sync::Arc<BandPlan>),
-    Sparse(Box<Lu<usize, T>>),
+    Sparse(Box<Relu<T>>),
 }
 
 /// x ← A⁻¹x (`transpose`: A⁻ᵀx) with banded factors of A, x in the original numbering.
@@ -161,15 +183,7 @@ where
     pub(crate) fn solve_in_place(&self, x: &mut [T], transpose: bool, scratch: &mut Vec<T>) {
         match self {
             Factor::Band(lu, plan) => band_solve(lu, plan, x, transpose, scratch),
-            Factor::Sparse(lu) => {
-                let n = x.len();
-                let xm = faer::MatMut::from_column_major_slice_mut(x, n, 1);
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, xm);
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, xm);
-                }
-            }
+            Factor::Sparse(lu) => lu.solve(x, transpose, scratch),
         }
     }
 }
@@ -180,19 +194,7 @@ impl Factor<f64> {
     pub(crate) fn solve_complex(&self, x: &mut [c64], transpose: bool, scratch: &mut Vec<c64>) {
         match self {
             Factor::Band(lu, plan) => band_solve(lu, plan, x, transpose, scratch),
-            Factor::Sparse(lu) => {
-                let n = x.len();
-                let mut b =
-                    Mat::<f64>::from_fn(n, 2, |i, j| if j == 0 { x[i].re } else { x[i].im });
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, b.as_mut());
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, b.as_mut());
-                }
-                for (i, z) in x.iter_mut().enumerate() {
-                    *z = c64::new(b[(i, 0)], b[(i, 1)]);
-                }
-            }
+            Factor::Sparse(lu) => lu.solve(x, transpose, scratch),
         }
     }
 }
@@ -218,11 +220,22 @@ impl ShiftPattern {
             .map_err(|_| EigenError::NoConvergence)?;
         let symbolic = SymbolicLu::try_new(q.symbolic()).map_err(|_| EigenError::Singular)?;
         let plan = BandPlan::new(q.col_ptr(), q.row_idx());
+        let band = banded(&plan, q.row_idx().len()).then(|| std::sync::Arc::new(plan));
+        let col_order = if band.is_some() {
+            Vec::new()
+        } else {
+            let own =
+                faer::sparse::linalg::lu::factorize_symbolic_lu(q.symbolic(), Default::default())
+                    .map_err(|_| EigenError::Singular)?;
+            own.col_perm().arrays().0.to_vec()
+        };
         Ok(Self {
             symbolic,
             col_ptr: q.col_ptr().to_vec(),
             row_idx: q.row_idx().to_vec(),
-            band: banded(&plan, q.row_idx().len()).then(|| std::sync::Arc::new(plan)),
+            band,
+            col_order,
+            templates: Default::default(),
         })
     }
 
@@ -243,6 +256,23 @@ impl ShiftPattern {
 
     /// Σ wᵢ·Aᵢ on this pattern, or `None` when some Aᵢ has an entry outside it.
     fn combine<T>(&self, parts: &[(&Sparse, T)]) -> Option<SparseColMat<usize, T>>
+    where
+        T: Copy + Default + std::ops::AddAssign + std::ops::Mul<f64, Output = T>,
+    {
+        let n = self.col_ptr.len() - 1;
+        let val = self.combined_values(parts)?;
+        let sym = faer::sparse::SymbolicSparseColMat::new_checked(
+            n,
+            n,
+            self.col_ptr.clone(),
+            None,
+            self.row_idx.clone(),
+        );
+        Some(SparseColMat::new(sym, val))
+    }
+
+    /// The values of Σ wᵢ·Aᵢ on this pattern, or `None` when some Aᵢ has an entry outside it.
+    fn combined_values<T>(&self, parts: &[(&Sparse, T)]) -> Option<Vec<T>>
     where
         T: Copy + Default + std::ops::AddAssign + std::ops::Mul<f64, Output = T>,
     {
@@ -268,14 +298,7 @@ impl ShiftPattern {
                 }
             }
         }
-        let sym = faer::sparse::SymbolicSparseColMat::new_checked(
-            n,
-            n,
-            self.col_ptr.clone(),
-            None,
-            self.row_idx.clone(),
-        );
-        Some(SparseColMat::new(sym, val))
+        Some(val)
     }
 
     /// The LU factors of Σ wᵢ·Aᵢ for the eigensolver, in band form where the band is narrow.
@@ -288,7 +311,23 @@ impl ShiftPattern {
             + std::ops::Mul<f64, Output = T>,
     {
         let Some(plan) = &self.band else {
-            return self.factor(parts).map(|lu| Factor::Sparse(Box::new(lu)));
+            // The structure of the first factorisation of each kind serves the later ones,
+            // unless a kept pivot would have become too small.
+            let val = self
+                .combined_values(parts)
+                .ok_or(EigenError::NoConvergence)?;
+            let a = Csc {
+                col_ptr: &self.col_ptr,
+                row_idx: &self.row_idx,
+                val: &val,
+            };
+            let slot = &self.templates[usize::from(T::COMPLEX)];
+            if let Some(lu) = slot.get().and_then(|t| Relu::refactor(&t, &a)) {
+                return Ok(Factor::Sparse(Box::new(lu)));
+            }
+            let lu = Relu::factor(&a, &self.col_order).ok_or(EigenError::Singular)?;
+            slot.set(lu.template());
+            return Ok(Factor::Sparse(Box::new(lu)));
         };
         let n = plan.order.len();
         if parts.iter().any(|(a, _)| a.nrows() != n || a.ncols() != n) {
