@@ -108,10 +108,18 @@ fn spmv(a: &Sparse, x: &[f64], out: &mut [f64], s: f64) {
 /// The sparsity pattern of Q(λ) = K̂ + λĈ + λ²M with its symbolic LU analysis, made once and
 /// reused for every factorisation of a sweep (the pattern does not change with speed or with
 /// λ, only the values).
-/// A template slot: the last template, replaced when its pivots no longer hold (shared by
-/// the threads of a sweep, which each hold a copy of the pattern).
-#[derive(Clone, Default)]
-struct Slot(std::sync::Arc<std::sync::Mutex<Option<std::sync::Arc<Template>>>>);
+/// A template slot: the last template, replaced when its pivots no longer hold. A copy of the
+/// pattern (each solver thread of a sweep holds one) starts from the template of the moment
+/// and goes its own way: which template a factorisation meets never depends on the timing of
+/// another thread.
+#[derive(Default)]
+struct Slot(std::sync::Mutex<Option<std::sync::Arc<Template>>>);
+
+impl Clone for Slot {
+    fn clone(&self) -> Self {
+        Self(std::sync::Mutex::new(self.get()))
+    }
+}
 
 impl Slot {
     fn get(&self) -> Option<std::sync::Arc<Template>> {
