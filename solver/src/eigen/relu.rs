@@ -289,6 +289,14 @@ mod tests {
         out
     }
 
+    fn distance(a: &[c64], b: &[c64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (p - q).norm_sqr())
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// Factorised, then refactorised with other values of the same pattern: both solve
     /// A x = b and Aᵀ x = b to rounding; a refactorisation whose kept pivot would vanish gives
     /// way (None).
@@ -328,12 +336,7 @@ mod tests {
                 let mut x = b.clone();
                 lu.solve(&mut x, transpose, &mut Vec::new());
                 let r = dense_apply(&cp, &ri, v, &x, transpose);
-                let err = r
-                    .iter()
-                    .zip(&b)
-                    .map(|(p, q)| (p - q).norm_sqr())
-                    .sum::<f64>()
-                    .sqrt();
+                let err = distance(&r, &b);
                 assert!(err < 1e-12 * bn, "residual {err} (transpose {transpose})");
             }
         }
@@ -351,12 +354,7 @@ mod tests {
         again.solve(&mut x, false, &mut Vec::new());
         let vc: Vec<c64> = vr.iter().map(|&r| c64::new(r, 0.0)).collect();
         let r = dense_apply(&cp, &ri, &vc, &x, false);
-        let err = r
-            .iter()
-            .zip(&b)
-            .map(|(p, q)| (p - q).norm_sqr())
-            .sum::<f64>()
-            .sqrt();
+        let err = distance(&r, &b);
         assert!(err < 1e-12 * bn, "complex right-hand side: residual {err}");
         // The first pivot (column q[0], row pinv⁻¹[0]) made zero: the kept pivots cannot
         // hold, and the refactorisation says so.
