@@ -241,20 +241,34 @@ struct Step {
     own: Option<Own>,
 }
 
-/// B·φ of each mode with its own speed's B, and |ψᴴBφ|.
+/// B·φ of each mode with its own speed's B, |ψᴴBφ|, and each mode's DOF block when every
+/// mode lies in one (see [`block_of`]).
 struct Own {
     bphi: Vec<Vec<c64>>,
     norm: Vec<f64>,
+    block: Option<Vec<usize>>,
 }
 
-fn own_of(modes: &[&Mode], m: &Sparse) -> Own {
+/// [`Own`] of `modes`, with `block_of_dof` from [`block_map`] where the system has blocks.
+fn own_of(modes: &[&Mode], m: &Sparse, block_of_dof: Option<&[usize]>) -> Own {
     let bphi: Vec<Vec<c64>> = modes.iter().map(|md| apply_b(m, &md.right)).collect();
     let norm = modes
         .iter()
         .zip(&bphi)
         .map(|(md, bp)| inner(&md.left, bp).norm())
         .collect();
-    Own { bphi, norm }
+    let block = block_of_dof.and_then(|d| {
+        let n = d.len();
+        modes
+            .iter()
+            .map(|md| {
+                (md.right.len() == 2 * n && md.left.len() == 2 * n)
+                    .then(|| block_of(md, d))
+                    .flatten()
+            })
+            .collect()
+    });
+    Own { bphi, norm, block }
 }
 
 impl Step {
@@ -274,10 +288,12 @@ impl Step {
 /// The NC2O matrix of a step, its modes' vectors split by the system's DOF blocks; forms (and
 /// keeps) each end's B·φ where it is missing.
 fn nc2o(a: &mut Step, b: &mut Step, blocks: &[Vec<usize>]) -> Vec<Vec<f64>> {
+    let n = a.modes.first().map_or(0, |m| m.right.len() / 2);
+    let map = block_map(blocks, n);
     for st in [&mut *a, &mut *b] {
         if st.own.is_none() {
             let refs: Vec<&Mode> = st.modes.iter().collect();
-            st.own = Some(own_of(&refs, &st.m));
+            st.own = Some(own_of(&refs, &st.m, map.as_deref()));
         }
     }
     let (am, bm): (Vec<&Mode>, Vec<&Mode>) = (a.modes.iter().collect(), b.modes.iter().collect());
@@ -318,16 +334,8 @@ fn block_of(md: &Mode, block_of_dof: &[usize]) -> Option<usize> {
     found
 }
 
-/// The rows of each block's modes, and each mode's block, when every mode of `a` and `b`
-/// lies in one block of two or more (the modes of a block-wise sparse solve).
-struct Split {
-    rows: Vec<Vec<usize>>,
-    of_a: Vec<usize>,
-    of_b: Vec<usize>,
-}
-
-fn split(a: &[&Mode], b: &[&Mode], blocks: &[Vec<usize>]) -> Option<Split> {
-    let n = a.first().map_or(0, |m| m.right.len() / 2);
+/// The block of each of `n` DOFs, when the system has two blocks or more.
+fn block_map(blocks: &[Vec<usize>], n: usize) -> Option<Vec<usize>> {
     if blocks.len() < 2 || blocks.iter().map(Vec::len).sum::<usize>() != n {
         return None;
     }
@@ -337,18 +345,12 @@ fn split(a: &[&Mode], b: &[&Mode], blocks: &[Vec<usize>]) -> Option<Split> {
             *block_of_dof.get_mut(d)? = k;
         }
     }
-    let of = |modes: &[&Mode]| -> Option<Vec<usize>> {
-        modes
-            .iter()
-            .map(|m| {
-                (m.right.len() == 2 * n && m.left.len() == 2 * n)
-                    .then(|| block_of(m, &block_of_dof))
-                    .flatten()
-            })
-            .collect()
-    };
-    let (of_a, of_b) = (of(a)?, of(b)?);
-    let rows = blocks
+    Some(block_of_dof)
+}
+
+/// The state-vector rows of each block (displacements, then velocities).
+fn block_rows(blocks: &[Vec<usize>], n: usize) -> Vec<Vec<usize>> {
+    blocks
         .iter()
         .map(|idx| {
             idx.iter()
@@ -356,8 +358,7 @@ fn split(a: &[&Mode], b: &[&Mode], blocks: &[Vec<usize>]) -> Option<Split> {
                 .chain(idx.iter().map(|d| n + d))
                 .collect()
         })
-        .collect();
-    Some(Split { rows, of_a, of_b })
+        .collect()
 }
 
 /// [`cross`] of vectors that each lie in one block: zero across blocks, and inside a block
@@ -399,18 +400,20 @@ fn nc2o_of((a, ma, oa): End, (b, mb, ob): End, blocks: &[Vec<usize>]) -> Vec<Vec
     // or after shares. Every entry is then an inner product, all of them taken as one real
     // matrix product.
     let same_m = same_sparse(ma, mb);
+    let n = a.first().map_or(0, |m| m.right.len() / 2);
+    let map = block_map(blocks, n);
     let (oa_new, ob_new);
     let oa = match oa {
         Some(o) => o,
         None => {
-            oa_new = own_of(a, ma);
+            oa_new = own_of(a, ma, map.as_deref());
             &oa_new
         }
     };
     let ob = match ob {
         Some(o) => o,
         None => {
-            ob_new = own_of(b, mb);
+            ob_new = own_of(b, mb, map.as_deref());
             &ob_new
         }
     };
@@ -430,12 +433,15 @@ fn nc2o_of((a, ma, oa): End, (b, mb, ob): End, blocks: &[Vec<usize>]) -> Vec<Vec
         a.iter().map(|m| &m.left[..]).collect(),
         b.iter().map(|m| &m.left[..]).collect(),
     );
-    let (ab, ba) = match split(a, b, blocks) {
-        Some(sp) => (
-            cross_split(&a_left, &sp.of_a, ba_b, &sp.of_b, &sp.rows),
-            cross_split(&b_left, &sp.of_b, bb_a, &sp.of_a, &sp.rows),
-        ),
-        None => (cross(&a_left, ba_b), cross(&b_left, bb_a)),
+    let (ab, ba) = match (&oa.block, &ob.block) {
+        (Some(of_a), Some(of_b)) if map.is_some() => {
+            let rows = block_rows(blocks, n);
+            (
+                cross_split(&a_left, of_a, ba_b, of_b, &rows),
+                cross_split(&b_left, of_b, bb_a, of_a, &rows),
+            )
+        }
+        _ => (cross(&a_left, ba_b), cross(&b_left, bb_a)),
     };
     let (da, db) = (&oa.norm, &ob.norm);
     (0..a.len())

@@ -5,11 +5,11 @@
 //! faer's simplicial LU (Gilbert–Peierls) finds the reach of every column by a depth-first
 //! search at each numeric factorisation; a sweep factorises Q(σ) = K̂ + σĈ + σ²M with the same
 //! pattern some twenty times per speed, and on the 2000-node benchmark that search was a third
-//! of the factorisation time. Here the first factorisation (faer's, with partial pivoting)
+//! of the factorisation time. Here a pivoting factorisation (faer's, with partial pivoting)
 //! leaves a [`Template`]; later ones run only the numeric left-looking updates over its
 //! structure. A kept pivot must stay within [`PIVOT_TOLERANCE`] of the largest entry of its
 //! column (threshold partial pivoting), or the refactorisation gives way to a new pivoting
-//! factorisation.
+//! factorisation, whose template then serves the next ones.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::simplicial;
@@ -17,8 +17,11 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
 use super::band::{Rhs, Scalar};
 
-/// A kept pivot may be this much smaller than the largest entry below it in its column (the
-/// usual threshold of threshold partial pivoting: L's entries stay below 10).
+/// A kept pivot may be this much smaller than the largest entry below it in its column, so
+/// L's entries stay below 1000. (The usual 0.1 of threshold partial pivoting kept the pivots
+/// of only 394 of 1082 complex refactorisations on the 2000-node benchmark, 0.01 of 911 of
+/// 1085, this one of 1108 of 1134, with curves within 6·10⁻⁹ of faer's pivoting LU apart from
+/// one nearly defective pair.)
 const PIVOT_TOLERANCE: f64 = 0.001;
 
 /// The structure of an LU factorisation P·A·Q = L·U: the column order, the row pivots and the

@@ -105,9 +105,6 @@ fn spmv(a: &Sparse, x: &[f64], out: &mut [f64], s: f64) {
     }
 }
 
-/// The sparsity pattern of Q(λ) = K̂ + λĈ + λ²M with its symbolic LU analysis, made once and
-/// reused for every factorisation of a sweep (the pattern does not change with speed or with
-/// λ, only the values).
 /// A template slot: the last template, replaced when its pivots no longer hold. A copy of the
 /// pattern (each solver thread of a sweep holds one) starts from the template of the moment
 /// and goes its own way: which template a factorisation meets never depends on the timing of
@@ -133,6 +130,9 @@ impl Slot {
     }
 }
 
+/// The sparsity pattern of Q(λ) = K̂ + λĈ + λ²M with its symbolic LU analysis, made once and
+/// reused for every factorisation of a sweep (the pattern does not change with speed or with
+/// λ, only the values).
 #[derive(Clone)]
 pub struct ShiftPattern {
     symbolic: SymbolicLu<usize>,
@@ -319,8 +319,8 @@ impl ShiftPattern {
             + std::ops::Mul<f64, Output = T>,
     {
         let Some(plan) = &self.band else {
-            // The structure of the first factorisation of each kind serves the later ones,
-            // unless a kept pivot would have become too small.
+            // The last pivoting factorisation of this kind (real or complex) serves the later
+            // ones, unless a kept pivot would have become too small; then a new one runs.
             let val = self
                 .combined_values(parts)
                 .ok_or(EigenError::NoConvergence)?;
