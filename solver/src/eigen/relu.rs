@@ -1,15 +1,19 @@
 //! Sparse LU refactorisation for the shifted matrices of the eigensolver: the numeric LU of a
-//! matrix with the pattern of one factorised before, with that factorisation's column order,
-//! row pivots and L, U structure (the scheme of KLU's refactorisation).
+//! matrix on a fixed column order, row pivots and L, U structure (the scheme of KLU's
+//! refactorisation).
 //!
 //! faer's simplicial LU (Gilbert–Peierls) finds the reach of every column by a depth-first
 //! search at each numeric factorisation; a sweep factorises Q(σ) = K̂ + σĈ + σ²M with the same
 //! pattern some twenty times per speed, and on the 2000-node benchmark that search was a third
-//! of the factorisation time. Here a pivoting factorisation (faer's, with partial pivoting)
-//! leaves a [`Template`]; later ones run only the numeric left-looking updates over its
-//! structure. A kept pivot must stay within [`PIVOT_TOLERANCE`] of the largest entry of its
-//! column (threshold partial pivoting), or the refactorisation gives way to a new pivoting
-//! factorisation, whose template then serves the next ones.
+//! of the factorisation time. Here a [`Template`] fixes the structure, and a factorisation runs
+//! only the numeric left-looking updates over it. Two kinds of template: diagonal pivots in the
+//! AMD order of A + Aᵀ ([`Template::diagonal`]: without row exchanges L has the Cholesky
+//! pattern of A + Aᵀ and U its transpose), and the pivots and structure a pivoting
+//! factorisation chose (faer's, with partial pivoting, in a COLAMD column order). A kept pivot
+//! must stay within [`PIVOT_TOLERANCE`] of the largest entry of its column (threshold partial
+//! pivoting), or the refactorisation gives way: from the diagonal template to the last
+//! pivoting one, and from that to a new pivoting factorisation, whose template then serves the
+//! next ones.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::simplicial;
@@ -21,7 +25,7 @@ use super::band::{Rhs, Scalar};
 /// L's entries stay below 1000. (The usual 0.1 of threshold partial pivoting kept the pivots
 /// of only 394 of 1082 complex refactorisations on the 2000-node benchmark, 0.01 of 911 of
 /// 1085, this one of 1108 of 1134, with curves within 6·10⁻⁹ of faer's pivoting LU apart from
-/// one nearly defective pair.)
+/// one nearly defective pair. The diagonal pivots hold in 1026 of 1136 factorisations.)
 const PIVOT_TOLERANCE: f64 = 0.001;
 
 /// The structure of an LU factorisation P·A·Q = L·U: the column order, the row pivots and the
@@ -55,6 +59,79 @@ pub(crate) struct Csc<'a, T> {
     pub col_ptr: &'a [usize],
     pub row_idx: &'a [usize],
     pub val: &'a [T],
+}
+
+impl Template {
+    /// The structure of an LU with diagonal pivots in a fill-reducing symmetric order (AMD on
+    /// the pattern of A + Aᵀ): L is the Cholesky pattern of the permuted A + Aᵀ, U its
+    /// transpose. The pattern is given by its compressed columns; None when the analysis fails.
+    pub(crate) fn diagonal(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> Option<Self> {
+        use faer::sparse::linalg::SupernodalThreshold;
+        use faer::sparse::linalg::cholesky::{
+            CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+            factorize_symbolic_cholesky,
+        };
+        // The upper triangle of A + Aᵀ, diagonal included.
+        let mut cols: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
+        for j in 0..n {
+            for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+                let (r, c) = (i.min(j), i.max(j));
+                if r != c {
+                    cols[c].push(r);
+                }
+            }
+        }
+        let (mut sp, mut si) = (vec![0], Vec::new());
+        for c in &mut cols {
+            c.sort_unstable();
+            c.dedup();
+            si.extend_from_slice(c);
+            sp.push(si.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &sp, None, &si);
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        };
+        let ch =
+            factorize_symbolic_cholesky(sym, faer::Side::Upper, SymmetricOrdering::Amd, params)
+                .ok()?;
+        let SymbolicCholeskyRaw::Simplicial(l) = ch.raw() else {
+            return None;
+        };
+        let (q, pinv) = match ch.perm() {
+            Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
+            None => ((0..n).collect(), (0..n).collect()),
+        };
+        // L's columns (rows ascending, the diagonal first), strictly lower part; U(:, j) holds
+        // the k < j with L(j, k) ≠ 0, ascending as the columns k are visited in order.
+        let (lp, li) = (l.col_ptr(), l.row_idx());
+        let (mut l_ptr, mut l_idx) = (vec![0], Vec::with_capacity(li.len()));
+        let mut u_cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for k in 0..n {
+            for &r in &li[lp[k]..lp[k + 1]] {
+                if r > k {
+                    l_idx.push(r);
+                    u_cols[r].push(k);
+                }
+            }
+            l_ptr.push(l_idx.len());
+        }
+        let (mut u_ptr, mut u_idx) = (vec![0], Vec::with_capacity(l_idx.len()));
+        for c in u_cols {
+            u_idx.extend(c);
+            u_ptr.push(u_idx.len());
+        }
+        Some(Self {
+            n,
+            q,
+            pinv,
+            l_ptr,
+            l_idx,
+            u_ptr,
+            u_idx,
+        })
+    }
 }
 
 impl<T> Relu<T>
@@ -377,6 +454,54 @@ mod tests {
         assert!(Relu::refactor(&t, &az).is_none());
         assert!(
             Relu::<f64>::factor(&az, &q).is_some(),
+            "pivoting still factorises it"
+        );
+    }
+
+    /// Diagonal pivots in the AMD order, on a pattern that is not symmetric: they solve
+    /// A x = b and Aᵀ x = b to rounding; a first pivot of zero is refused, and the pivoting
+    /// factorisation still succeeds.
+    #[test]
+    fn diagonal_pivots_solve_or_give_way() {
+        let n = 30;
+        let val = |i: usize, j: usize| {
+            let d = if i == j { 5.0 } else { 0.0 };
+            c64::new(
+                d + ((i * 5 + j * 3) % 13) as f64 * 0.1 - 0.6,
+                ((i + j) % 4) as f64 * 0.2,
+            )
+        };
+        let (cp, ri, v) = matrix(n, val);
+        let t = std::sync::Arc::new(Template::diagonal(n, &cp, &ri).expect("an AMD analysis"));
+        assert!((0..n).all(|i| t.q[t.pinv[i]] == i), "diagonal pivots");
+        let a = Csc {
+            col_ptr: &cp,
+            row_idx: &ri,
+            val: &v,
+        };
+        let lu = Relu::refactor(&t, &a).expect("a diagonally dominant matrix");
+        let b: Vec<c64> = (0..n)
+            .map(|i| c64::new(0.3 * i as f64 - 2.0, 1.0 + (i % 3) as f64))
+            .collect();
+        let bn = b.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        for transpose in [false, true] {
+            let mut x = b.clone();
+            lu.solve(&mut x, transpose, &mut Vec::new());
+            let err = distance(&dense_apply(&cp, &ri, &v, &x, transpose), &b);
+            assert!(err < 1e-12 * bn, "residual {err} (transpose {transpose})");
+        }
+        let first = t.q[0];
+        let mut vz = v.clone();
+        for p in cp[first]..cp[first + 1] {
+            if ri[p] == first {
+                vz[p] = c64::new(0.0, 0.0);
+            }
+        }
+        let az = Csc { val: &vz, ..a };
+        assert!(Relu::refactor(&t, &az).is_none());
+        let q: Vec<usize> = (0..n).collect();
+        assert!(
+            Relu::factor(&az, &q).is_some(),
             "pivoting still factorises it"
         );
     }

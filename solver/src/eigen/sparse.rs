@@ -145,6 +145,9 @@ pub struct ShiftPattern {
     /// The structure and pivots of the last real and the last complex sparse LU that chose its
     /// own pivots, which later factorisations reuse ([`super::relu`]).
     templates: [Slot; 2],
+    /// Diagonal pivots in the AMD order of the pattern, tried first by every sparse
+    /// factorisation ([`Template::diagonal`]).
+    diagonal: Option<std::sync::Arc<Template>>,
 }
 
 /// Whether to factorise in band form: when the band is narrow and mostly filled. A single
@@ -237,7 +240,13 @@ impl ShiftPattern {
                     .map_err(|_| EigenError::Singular)?;
             own.col_perm().arrays().0.to_vec()
         };
+        let diagonal = if band.is_none() {
+            Template::diagonal(n, q.col_ptr(), q.row_idx()).map(std::sync::Arc::new)
+        } else {
+            None
+        };
         Ok(Self {
+            diagonal,
             symbolic,
             col_ptr: q.col_ptr().to_vec(),
             row_idx: q.row_idx().to_vec(),
@@ -319,8 +328,13 @@ impl ShiftPattern {
             + std::ops::Mul<f64, Output = T>,
     {
         let Some(plan) = &self.band else {
-            // The last pivoting factorisation of this kind (real or complex) serves the later
-            // ones, unless a kept pivot would have become too small; then a new one runs.
+            // Diagonal pivots first: they hold for nine factorisations in ten on the 2000-node
+            // benchmark, and leave less fill than faer's pivots in the COLAMD order (on its
+            // lateral block 93 000 entries against 92 000–120 000, and fewer operations).
+            // Where one fails (a pivot below the tolerance, usually one of the last, where a
+            // shift next to an eigenvalue leaves its small pivot), the last pivoting
+            // factorisation of this kind (real or complex) serves, unless a kept pivot would
+            // have become too small there as well; then a new one runs.
             let val = self
                 .combined_values(parts)
                 .ok_or(EigenError::NoConvergence)?;
@@ -330,7 +344,12 @@ impl ShiftPattern {
                 val: &val,
             };
             let slot = &self.templates[usize::from(T::COMPLEX)];
-            if let Some(lu) = slot.get().and_then(|t| Relu::refactor(&t, &a)) {
+            let kept = self
+                .diagonal
+                .as_ref()
+                .and_then(|t| Relu::refactor(t, &a))
+                .or_else(|| slot.get().and_then(|t| Relu::refactor(&t, &a)));
+            if let Some(lu) = kept {
                 return Ok(Factor::Sparse(Box::new(lu)));
             }
             let lu = Relu::factor(&a, &self.col_order).ok_or(EigenError::Singular)?;
