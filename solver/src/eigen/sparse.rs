@@ -1246,6 +1246,9 @@ pub struct WarmStart {
     /// The solve before, when this one carried its pairs in the same order (see
     /// [`WarmStart::predict`]).
     before: Option<Before>,
+    /// The rounding floors of the right and left residuals of carried pairs (empty after a
+    /// Krylov solve).
+    floors: Vec<super::track::Floors>,
 }
 
 /// Eigenpairs expected at a new parameter ([`WarmStart::predict`]); the vectors are the warm
@@ -1296,6 +1299,7 @@ impl WarmStart {
     fn record(&mut self, pairs: &[StatePair], scale: f64, dim: usize, worst: f64, at: Option<f64>) {
         self.hold(pairs, scale, at);
         self.before = None;
+        self.floors.clear();
         // `worst` = the largest residual relative to the tolerance (≤ 1 when converged). A
         // failed first check costs as much as some fifteen dimensions on small models, so the
         // next speed tries one fewer only with a margin of a decade, and about half what the
@@ -1311,8 +1315,14 @@ impl WarmStart {
 
     /// Records pairs carried from this warm start's own, in the same order (the Krylov
     /// dimension stays, for the next solve that needs one).
-    fn record_carried(&mut self, pairs: &[StatePair], scale: f64, at: Option<f64>) {
+    fn record_carried(
+        &mut self,
+        (pairs, floors): (&[StatePair], Vec<super::track::Floors>),
+        scale: f64,
+        at: Option<f64>,
+    ) {
         self.before = self.hold(pairs, scale, at);
+        self.floors = floors;
     }
 
     /// Holds `pairs` (solved at parameter `at`) in place of the current ones, which it returns
@@ -1380,6 +1390,7 @@ impl WarmStart {
         self.hold(pairs, scale, None);
         self.dim = 0;
         self.before = None;
+        self.floors.clear();
     }
 
     /// Whether the previous eigenvalues hold a close pair (relative gap below 0.1 %), which a
@@ -1508,8 +1519,8 @@ pub fn sparse_eigenpairs(
         .filter(|w| opts.left && len >= 4 * CHECK_DIM && w.carries(nev, len))
     {
         let got = carried_pairs(&mut op, [k, c, m], [ks, cs], scale, opts, pattern, w);
-        if let Some(pairs) = got {
-            w.record_carried(&pairs, scale, opts.at);
+        if let Some((pairs, floors)) = got {
+            w.record_carried((&pairs, floors), scale, opts.at);
             return Ok(pairs);
         }
     }
@@ -1626,8 +1637,8 @@ impl WarmStart {
     }
 }
 
-/// The warm start's pairs carried to this problem ([`super::track`]), biorthonormalised, or
-/// None when they do not converge, when two of them have become the same, or when the
+/// The warm start's pairs carried to this problem ([`super::track`]), biorthonormalised, with
+/// the rounding floors of their residuals, or None when they do not converge, when two of them have become the same, or when the
 /// deflated check finds another mode nearer the shift than the farthest of them.
 fn carried_pairs(
     op: &mut Operator,
@@ -1637,7 +1648,7 @@ fn carried_pairs(
     opts: &SparseOptions,
     pattern: &ShiftPattern,
     warm: &WarmStart,
-) -> Option<Vec<StatePair>> {
+) -> Option<(Vec<StatePair>, Vec<super::track::Floors>)> {
     let s = opts.shift;
     let q = super::track::Quadratic { m, c, k, ks, cs };
     let p = warm.predict(opts.at);
@@ -1646,8 +1657,8 @@ fn carried_pairs(
         pattern,
         (&op.lu, s, opts.tol),
         (&p.lambda, &p.radius),
-        &p.right,
-        &p.left,
+        (&p.right, &p.left),
+        &warm.floors,
     )?;
     // A mode that has left the upper half plane (a pair turned into two real roots) or become
     // rigid is not the same set of candidates the Krylov solver would give.
@@ -1677,7 +1688,8 @@ fn carried_pairs(
         .map(|g| 1.0 / (g.lambda - c64::new(s, 0.0)).norm())
         .fold(f64::INFINITY, f64::min);
     let (theta, resid) = nearest_outside(op, m, &pairs)?;
-    (theta + resid < cut).then_some(pairs)
+    let floors = got.iter().map(|g| g.floor).collect();
+    (theta + resid < cut).then_some((pairs, floors))
 }
 
 /// |θ| of the largest non-rigid Ritz value of T on the complement of `pairs` (deflated by the

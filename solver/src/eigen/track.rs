@@ -21,7 +21,10 @@
 //! vector, where no further step could show progress. On the 2000-node benchmark the Krylov
 //! solver's own accepted pairs have true residuals of up to 1.3·10⁵ tol (a nearly defective
 //! pair of casing modes, whose carried residual stops near 10⁴ tol, below its floor of
-//! 4·10⁵ tol); on the 340-DOF rotor every carried pair meets the tolerance.
+//! 4·10⁵ tol); on the 340-DOF rotor every carried pair meets the tolerance. A floor costs a
+//! solve and three sparse products; one formed for the same pair at the last speed (or step)
+//! stands in for a new one while the residual lies well below it (on the 2000-node sweep two
+//! floors in three).
 //! Whether the carried pairs are still the ones nearest the shift (no other mode has come
 //! closer) is checked by the caller ([`super::sparse`]).
 
@@ -138,7 +141,29 @@ pub(super) struct Carried {
     pub w: Vec<c64>,
     /// K̂u, Ĉu and Mu, which the residual and the next step need.
     parts: [Vec<c64>; 3],
+    /// The rounding floors of the right and the left residual last formed for this pair
+    /// ([`Floor`]), for the next speed.
+    pub floor: Floors,
 }
+
+/// A rounding floor ([`rounding_floor`]) of a pair's residual, and for how many acceptances
+/// it has stood in for a new one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Floor {
+    pub value: f64,
+    pub age: u8,
+}
+
+/// The floors of a pair's right and left residuals, where formed.
+pub(super) type Floors = [Option<Floor>; 2];
+
+/// Acceptances a floor may stand in for before it is formed again.
+const FLOOR_AGE: u8 = 4;
+
+/// A floor formed for the same pair (at the speed before, or a step before) stands in for a
+/// new one when the residual lies below this fraction of it: the floor moves slowly along a
+/// sweep (its vector and eigenvalue do), far less than this between its formations.
+const FLOOR_MARGIN: f64 = 0.5;
 
 /// Σ aᵢvᵢ for equal-length vectors.
 fn combine(vs: &[&[c64]], a: &[c64]) -> Vec<c64> {
@@ -185,6 +210,7 @@ fn rayleigh_ritz(
             u: us[0].clone(),
             w: ws[0].clone(),
             parts: [p0, p1, p2],
+            floor: [None; 2],
         }]);
     }
     // The linearisation [[0, I], [−K, −C]] z = μ [[I, 0], [0, M]] z, and the same for the
@@ -246,6 +272,7 @@ fn rayleigh_ritz(
                 u: u.into_iter().map(|x| x / nu).collect(),
                 w: w.into_iter().map(|x| x / nw).collect(),
                 parts: [0, 1, 2].map(|t| combine(&part_refs[t], &a)),
+                floor: [None; 2],
             })
         })
         .collect()
@@ -372,8 +399,9 @@ fn state_step(
     }
 }
 
-/// Carries one group of close eigenpairs (predicted eigenvalues `preds`, previous right state
-/// vectors `zr` and conjugated left ones `zl`) to the current problem, or None if the
+/// Carries one group of close eigenpairs (predicted eigenvalues `preds`, with the floors last
+/// formed for them, previous right state vectors `zr` and conjugated left ones `zl`) to the
+/// current problem, or None if the
 /// iteration does not converge. A single pair steps its Ritz vector with its Ritz value (the
 /// state vector [u; μu], which after the first step is closer to the eigenvector than the
 /// iterated state); a group steps its state bases ([`state_step`]).
@@ -381,7 +409,7 @@ fn carry_group(
     q: &Quadratic,
     pattern: &ShiftPattern,
     (lu_s, s, tol): (&Factor<f64>, f64, f64),
-    preds: &[c64],
+    (preds, mut floors): (&[c64], Vec<Floors>),
     mut zr: Vec<Vec<c64>>,
     mut zl: Vec<Vec<c64>>,
 ) -> Option<Vec<Carried>> {
@@ -461,23 +489,43 @@ fn carry_group(
             // benchmark, up to 800 times; the first step usually lands below it), and the
             // Krylov solver stops at its own floor too.
             let stalled = worst > CONTRACTION * before;
-            let done = |r: f64, x: &[c64], mu: c64, transpose: bool, scratch: &mut Vec<f64>| {
-                r <= 1.0
-                    || (stalled && r <= FLOOR)
-                    || r * tol <= rounding_floor(q, lu_s, s, (x, mu), transpose, scratch)
+            // Each side's floor is formed only where the residual needs it and no recent floor
+            // of the same pair lies well above the residual.
+            let done = |r: f64,
+                        (x, mu): (&[c64], c64),
+                        transpose: bool,
+                        floor: &mut Option<Floor>,
+                        scratch: &mut Vec<f64>| {
+                if r <= 1.0 || (stalled && r <= FLOOR) {
+                    return true;
+                }
+                if let Some(f) = floor
+                    .as_mut()
+                    .filter(|f| f.age < FLOOR_AGE && r * tol <= FLOOR_MARGIN * f.value)
+                {
+                    f.age += 1;
+                    return true;
+                }
+                let value = rounding_floor(q, lu_s, s, (x, mu), transpose, scratch);
+                *floor = Some(Floor { value, age: 0 });
+                r * tol <= value
             };
             let right_ok = res
                 .iter()
                 .zip(&cur)
-                .all(|(&r, c)| done(r, &c.u, c.lambda, false, &mut scratch_r));
+                .zip(floors.iter_mut())
+                .all(|((&r, c), f)| done(r, (&c.u, c.lambda), false, &mut f[0], &mut scratch_r));
             if right_ok {
-                let left_ok = cur.iter().all(|c| {
+                let left_ok = cur.iter().zip(floors.iter_mut()).all(|(c, f)| {
                     let r = q.apply_t(c.lambda, &c.w);
                     let left =
                         preconditioned(lu_s, s, (r, &c.w, c.lambda), true, &mut scratch_c) / tol;
-                    done(left, &c.w, c.lambda, true, &mut scratch_r)
+                    done(left, (&c.w, c.lambda), true, &mut f[1], &mut scratch_r)
                 });
                 if left_ok {
+                    for (c, f) in cur.iter_mut().zip(floors) {
+                        c.floor = f;
+                    }
                     return Some(cur);
                 }
             }
@@ -487,16 +535,16 @@ fn carry_group(
 }
 
 /// Carries every previous pair (eigenvalues predicted at `preds`, each within about `radius`
-/// of it, state vectors `right` and `left` of the previous problem) to the current one; None
-/// if some group does not converge.
+/// of it, state vectors `right` and `left` of the previous problem, and the floors of their
+/// residuals there where known) to the current one; None if some group does not converge.
 /// The result keeps the order of the predictions.
 pub(super) fn carry(
     q: &Quadratic,
     pattern: &ShiftPattern,
     (lu_s, s, tol): (&Factor<f64>, f64, f64),
     (preds, radius): (&[c64], &[f64]),
-    right: &[Vec<c64>],
-    left: &[Vec<c64>],
+    (right, left): (&[Vec<c64>], &[Vec<c64>]),
+    floors: &[Floors],
 ) -> Option<Vec<Carried>> {
     let count = preds.len();
     if right.len() != count || left.len() != count || radius.len() != count {
@@ -537,7 +585,11 @@ pub(super) fn carry(
             .map(|&i| left[i].iter().map(|z| z.conj()).collect())
             .collect();
         let p: Vec<c64> = members.iter().map(|&i| preds[i]).collect();
-        let got = carry_group(q, pattern, (lu_s, s, tol), &p, us, ws)?;
+        let f = members
+            .iter()
+            .map(|&i| floors.get(i).copied().unwrap_or([None; 2]))
+            .collect();
+        let got = carry_group(q, pattern, (lu_s, s, tol), (&p, f), us, ws)?;
         for (&i, c) in members.iter().zip(got) {
             out[i] = Some(c);
         }
