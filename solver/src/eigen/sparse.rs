@@ -1638,8 +1638,9 @@ impl WarmStart {
 }
 
 /// The warm start's pairs carried to this problem ([`super::track`]), biorthonormalised, with
-/// the rounding floors of their residuals, or None when they do not converge, when two of them have become the same, or when the
-/// deflated check finds another mode nearer the shift than the farthest of them.
+/// the rounding floors of their residuals, or None when they do not converge, when two of them
+/// have become the same, or when the deflated check finds another mode nearer the shift than
+/// the farthest of them.
 fn carried_pairs(
     op: &mut Operator,
     [k, c, m]: [&Sparse; 3],

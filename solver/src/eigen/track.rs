@@ -401,10 +401,10 @@ fn state_step(
 
 /// Carries one group of close eigenpairs (predicted eigenvalues `preds`, with the floors last
 /// formed for them, previous right state vectors `zr` and conjugated left ones `zl`) to the
-/// current problem, or None if the
-/// iteration does not converge. A single pair steps its Ritz vector with its Ritz value (the
-/// state vector [u; μu], which after the first step is closer to the eigenvector than the
-/// iterated state); a group steps its state bases ([`state_step`]).
+/// current problem, or None if the iteration does not converge. A single pair steps its Ritz
+/// vector with its Ritz value (the state vector [u; μu], which after the first step is closer
+/// to the eigenvector than the iterated state); a group steps its state bases
+/// ([`state_step`]).
 fn carry_group(
     q: &Quadratic,
     pattern: &ShiftPattern,
