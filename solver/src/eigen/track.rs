@@ -161,9 +161,10 @@ pub(super) type Floors = [Option<Floor>; 2];
 const FLOOR_AGE: u8 = 4;
 
 /// A floor formed for the same pair (at the speed before, or a step before) stands in for a
-/// new one when the residual lies below this fraction of it: the floor moves slowly along a
-/// sweep (its vector and eigenvalue do), far less than this between its formations.
-const FLOOR_MARGIN: f64 = 0.5;
+/// new one when the residual lies below this fraction of it. Between two formations on the
+/// 2000-node sweep a floor moved by a factor of 0.42 to 1.73 (99 % of them within 0.77–1.16),
+/// so a residual accepted on an old floor lies below the current one.
+const FLOOR_MARGIN: f64 = 0.4;
 
 /// Σ aᵢvᵢ for equal-length vectors.
 fn combine(vs: &[&[c64]], a: &[c64]) -> Vec<c64> {
