@@ -245,9 +245,14 @@ impl<T: Scalar> BandLu<T> {
     /// the original numbering (repeated positions add up); None when a pivot vanishes (the
     /// matrix is singular) or an entry lies outside the plan's band.
     pub fn factor(plan: &BandPlan, entries: impl FnOnce(&mut Fill<'_, T>)) -> Option<Self> {
+        Self::factor_band(plan, Self::band(plan, entries)?)
+    }
+
+    /// The band storage of the matrix whose entries `entries` pushes (as for
+    /// [`BandLu::factor`]), unfactorised; None when an entry lies outside the plan's band.
+    pub fn band(plan: &BandPlan, entries: impl FnOnce(&mut Fill<'_, T>)) -> Option<Vec<T>> {
         let n = plan.order.len();
-        let (kl, ku) = (plan.kl, plan.ku);
-        let ld = 2 * kl + ku + 1;
+        let ld = 2 * plan.kl + plan.ku + 1;
         let mut ab = vec![T::default(); ld * n];
         let mut fill = Fill {
             plan,
@@ -256,7 +261,16 @@ impl<T: Scalar> BandLu<T> {
             outside: false,
         };
         entries(&mut fill);
-        if fill.outside {
+        (!fill.outside).then_some(ab)
+    }
+
+    /// Factorises a matrix given in the plan's band storage ([`BandLu::band`]); None when a
+    /// pivot vanishes or the storage has the wrong length.
+    pub fn factor_band(plan: &BandPlan, ab: Vec<T>) -> Option<Self> {
+        let n = plan.order.len();
+        let (kl, ku) = (plan.kl, plan.ku);
+        let ld = 2 * kl + ku + 1;
+        if ab.len() != ld * n {
             return None;
         }
         let mut f = Self {

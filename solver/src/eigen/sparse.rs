@@ -376,6 +376,57 @@ impl ShiftPattern {
         .ok_or(EigenError::Singular)
     }
 
+    /// K̂, Ĉ and M (scaled by `ks` and `cs`) in the band storage of this pattern's plan, for
+    /// the many factorisations of K̂ + σĈ + σ²M at one speed ([`ShiftPattern::factor_quadratic`]);
+    /// None without a band plan or when an entry lies outside the band.
+    pub(crate) fn band_parts(
+        &self,
+        [k, c, m]: [&Sparse; 3],
+        [ks, cs]: [f64; 2],
+    ) -> Option<BandParts> {
+        let plan = self.band.as_ref()?;
+        let n = plan.order.len();
+        let one = |a: &Sparse, w: f64| {
+            if a.nrows() != n || a.ncols() != n {
+                return None;
+            }
+            BandLu::<f64>::band(plan, |push| {
+                let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+                for j in 0..n {
+                    for p in cp[j]..cp[j + 1] {
+                        push.push(ri[p], j, w * v[p]);
+                    }
+                }
+            })
+        };
+        Some(BandParts {
+            k: one(k, ks)?,
+            c: one(c, cs)?,
+            m: one(m, 1.0)?,
+        })
+    }
+
+    /// The LU factors of K̂ + σĈ + σ²M from its parts in band storage: one pass over the band
+    /// in place of a scatter of every entry of the three matrices.
+    pub(crate) fn factor_quadratic(
+        &self,
+        parts: &BandParts,
+        sigma: c64,
+    ) -> Result<Factor<c64>, EigenError> {
+        let plan = self.band.as_ref().ok_or(EigenError::NoConvergence)?;
+        let s2 = sigma * sigma;
+        let ab: Vec<c64> = parts
+            .k
+            .iter()
+            .zip(&parts.c)
+            .zip(&parts.m)
+            .map(|((&k, &c), &m)| c64::new(k, 0.0) + sigma * c + s2 * m)
+            .collect();
+        BandLu::factor_band(plan, ab)
+            .map(|lu| Factor::Band(lu, plan.clone()))
+            .ok_or(EigenError::Singular)
+    }
+
     /// The LU factors of Σ wᵢ·Aᵢ.
     pub(crate) fn factor<T>(&self, parts: &[(&Sparse, T)]) -> Result<Lu<usize, T>, EigenError>
     where
@@ -389,6 +440,14 @@ impl ShiftPattern {
         Lu::try_new_with_symbolic(self.symbolic.clone(), q.as_ref())
             .map_err(|_| EigenError::Singular)
     }
+}
+
+/// The three matrices of a quadratic problem in the band storage of a [`BandPlan`]
+/// ([`ShiftPattern::band_parts`]).
+pub(crate) struct BandParts {
+    k: Vec<f64>,
+    c: Vec<f64>,
+    m: Vec<f64>,
 }
 
 struct Operator<'a> {
@@ -1651,7 +1710,15 @@ fn carried_pairs(
     warm: &WarmStart,
 ) -> Option<(Vec<StatePair>, Vec<super::track::Floors>)> {
     let s = opts.shift;
-    let q = super::track::Quadratic { m, c, k, ks, cs };
+    let band = pattern.band_parts([k, c, m], [ks, cs]);
+    let q = super::track::Quadratic {
+        m,
+        c,
+        k,
+        ks,
+        cs,
+        band: band.as_ref(),
+    };
     let p = warm.predict(opts.at);
     let got = super::track::carry(
         &q,
@@ -2016,6 +2083,68 @@ mod tests {
                         "{speed} rpm: ψ{i}ᴴBx{j} = {d}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The quadratic's parts in band storage factorise K̂ + σĈ + σ²M as the scatter of its three
+    /// matrices does: on the benchmark rotor's lateral block, at a complex shift within 10⁻³ of
+    /// its sixth mode (where the carry factorises), both solve Q(σ)x = b and Q(σ)ᵀx = b with a
+    /// backward error ‖b − Qx‖ / (‖Q‖_F‖x‖) below 1e-15, against a dense product.
+    #[test]
+    fn band_parts_factorise_as_the_matrices_do() {
+        let ([m, c, k], scale) = compressor_block(3000.0 * std::f64::consts::PI / 30.0, false);
+        let pattern = ShiftPattern::new(&m, &c, &k).unwrap();
+        assert!(pattern.band.is_some(), "the rotor's block is banded");
+        let (ks, cs) = (1.0 / (scale * scale), 1.0 / scale);
+        let parts = pattern.band_parts([&k, &c, &m], [ks, cs]).unwrap();
+        let pairs = sparse_eigenpairs(
+            &m,
+            &c,
+            &k,
+            scale,
+            &SparseOptions::default(),
+            Some(&pattern),
+            None,
+        )
+        .unwrap();
+        let mut lambdas: Vec<c64> = pairs.iter().map(|p| p.lambda / scale).collect();
+        lambdas.sort_by(|a, b| a.im.total_cmp(&b.im));
+        let sigma = lambdas[5] * c64::new(1.0, 1e-3);
+        let one = c64::new(1.0, 0.0);
+        let factors = [
+            pattern.factor_quadratic(&parts, sigma).unwrap(),
+            pattern
+                .factor_any(&[(&k, one * ks), (&c, sigma * cs), (&m, sigma * sigma)])
+                .unwrap(),
+        ];
+        let n = m.nrows();
+        let (kd, cd, md) = (k.to_dense(), c.to_dense(), m.to_dense());
+        let q = Mat::<c64>::from_fn(n, n, |i, j| {
+            one * (ks * kd[(i, j)]) + sigma * (cs * cd[(i, j)]) + sigma * sigma * md[(i, j)]
+        });
+        let size = q.norm_l2();
+        let norm = |v: &[c64]| v.iter().map(|a| a.norm_sqr()).sum::<f64>().sqrt();
+        let b: Vec<c64> = (0..n)
+            .map(|i| c64::new(pseudo(i, 1), pseudo(i, 2)))
+            .collect();
+        let mut scratch = Vec::new();
+        for transpose in [false, true] {
+            for (which, f) in factors.iter().enumerate() {
+                let mut x = b.clone();
+                f.solve_in_place(&mut x, transpose, &mut scratch);
+                let r: Vec<c64> = (0..n)
+                    .map(|i| {
+                        b[i] - (0..n)
+                            .map(|j| if transpose { q[(j, i)] } else { q[(i, j)] } * x[j])
+                            .sum::<c64>()
+                    })
+                    .collect();
+                let backward = norm(&r) / (size * norm(&x));
+                assert!(
+                    backward < 1e-15,
+                    "factor {which}, transpose {transpose}: {backward:.1e}"
+                );
             }
         }
     }

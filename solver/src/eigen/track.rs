@@ -54,6 +54,9 @@ pub(super) struct Quadratic<'a> {
     pub k: &'a Sparse,
     pub ks: f64,
     pub cs: f64,
+    /// The same matrices in band storage, where the pattern is banded (each factorisation then
+    /// fills its band in one pass).
+    pub band: Option<&'a super::sparse::BandParts>,
 }
 
 /// y += s·A x (complex x, y, s).
@@ -432,9 +435,13 @@ fn carry_group(
     let one = c64::new(1.0, 0.0);
     for _ in 0..FACTORS {
         let sigma = cur.iter().map(|c| c.lambda).sum::<c64>() / g as f64;
-        let lu = pattern
-            .factor_any(&[(q.k, one * q.ks), (q.c, sigma * q.cs), (q.m, sigma * sigma)])
-            .ok()?;
+        let lu = match q.band {
+            Some(b) => pattern.factor_quadratic(b, sigma),
+            None => {
+                pattern.factor_any(&[(q.k, one * q.ks), (q.c, sigma * q.cs), (q.m, sigma * sigma)])
+            }
+        }
+        .ok()?;
         for step in 0..STEPS {
             // Too slow a contraction far from convergence, or none near it: move the shift to
             // the current values.
