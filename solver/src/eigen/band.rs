@@ -232,6 +232,8 @@ pub(crate) struct BandLu<T> {
     ld: usize,
     ab: Vec<T>,
     piv: Vec<usize>,
+    /// Reciprocals of the pivots (the solves multiply where they would divide).
+    inv: Vec<T>,
 }
 
 impl<T: Scalar> BandLu<T> {
@@ -280,6 +282,7 @@ impl<T: Scalar> BandLu<T> {
             ld,
             ab,
             piv: vec![0; n],
+            inv: vec![T::default(); n],
         };
         let ok = pulp::Arch::new().dispatch(Eliminate(&mut f));
         ok.then_some(f)
@@ -317,6 +320,7 @@ impl<T: Scalar> BandLu<T> {
             let base = f.at(j, j);
             let (head, tail) = f.ab.split_at_mut(base + km + 1);
             let inv = T::one() / head[base];
+            f.inv[j] = inv;
             let lcol = &mut head[base + 1..];
             for v in lcol.iter_mut() {
                 *v = *v * inv;
@@ -359,7 +363,7 @@ impl<T: Scalar> BandLu<T> {
         }
         let w = self.kl + self.ku;
         for j in (0..n).rev() {
-            let bj = b[j] / self.ab[self.at(j, j)];
+            let bj = b[j] * self.inv[j];
             b[j] = bj;
             if bj != R::default() {
                 let i0 = j.saturating_sub(w);
@@ -384,7 +388,7 @@ impl<T: Scalar> BandLu<T> {
             for (x, u) in b[i0..j].iter().zip(u) {
                 acc -= *x * *u;
             }
-            b[j] = acc / self.ab[self.at(j, j)];
+            b[j] = acc * self.inv[j];
         }
         for j in (0..n.saturating_sub(1)).rev() {
             let base = self.at(j, j);

@@ -95,19 +95,16 @@ impl Quadratic<'_> {
         out
     }
 
-    /// Q(μ)ᵀx (for a right vector the residual comes from its parts).
-    fn apply_t(&self, mu: c64, x: &[c64]) -> Vec<c64> {
-        let [kx, cx, mx] = self.parts(x, true);
-        (0..self.n())
-            .map(|i| kx[i] + mu * cx[i] + mu * mu * mx[i])
-            .collect()
-    }
-
-    /// (Ĉ + (μ + σ)M)ᵀx, for a left vector (a right one has Ĉu and Mu at hand already).
-    fn slope_t(&self, mu: c64, sigma: c64, x: &[c64]) -> Vec<c64> {
+    /// (Ĉ + (μ + σ)M)ᵀw for a carried pair's left vector w, from its transposed parts where
+    /// the left residual formed them (a right vector has Ĉu and Mu at hand always).
+    fn slope_t(&self, c: &Carried, sigma: c64) -> Vec<c64> {
+        let s = c.lambda + sigma;
+        if let Some([_, cw, mw]) = &c.left_parts {
+            return cw.iter().zip(mw).map(|(a, b)| a + s * b).collect();
+        }
         let mut out = vec![c64::new(0.0, 0.0); self.n()];
-        spmv_t(self.c, x, &mut out, c64::new(self.cs, 0.0));
-        spmv_t(self.m, x, &mut out, mu + sigma);
+        spmv_t(self.c, &c.w, &mut out, c64::new(self.cs, 0.0));
+        spmv_t(self.m, &c.w, &mut out, s);
         out
     }
 }
@@ -144,6 +141,9 @@ pub(super) struct Carried {
     pub w: Vec<c64>,
     /// K̂u, Ĉu and Mu, which the residual and the next step need.
     parts: [Vec<c64>; 3],
+    /// K̂ᵀw, Ĉᵀw and Mᵀw once the left residual has formed them (the next step and the state
+    /// vector need the last two).
+    left_parts: Option<[Vec<c64>; 3]>,
     /// The rounding floors of the right and the left residual last formed for this pair
     /// ([`Floor`]), for the next speed.
     pub floor: Floors,
@@ -214,6 +214,7 @@ fn rayleigh_ritz(
             u: us[0].clone(),
             w: ws[0].clone(),
             parts: [p0, p1, p2],
+            left_parts: None,
             floor: [None; 2],
         }]);
     }
@@ -276,6 +277,7 @@ fn rayleigh_ritz(
                 u: u.into_iter().map(|x| x / nu).collect(),
                 w: w.into_iter().map(|x| x / nw).collect(),
                 parts: [0, 1, 2].map(|t| combine(&part_refs[t], &a)),
+                left_parts: None,
                 floor: [None; 2],
             })
         })
@@ -471,7 +473,7 @@ fn carry_group(
                 ws = cur
                     .iter()
                     .map(|c| {
-                        let mut y = q.slope_t(c.lambda, sigma, &c.w);
+                        let mut y = q.slope_t(c, sigma);
                         lu.solve_in_place(&mut y, true, &mut scratch_c);
                         y
                     })
@@ -524,11 +526,14 @@ fn carry_group(
                 .zip(floors.iter_mut())
                 .all(|((&r, c), f)| done(r, (&c.u, c.lambda), false, &mut f[0], &mut scratch_r));
             if right_ok {
-                let left_ok = cur.iter().zip(floors.iter_mut()).all(|(c, f)| {
-                    let r = q.apply_t(c.lambda, &c.w);
-                    let left =
-                        preconditioned(lu_s, s, (r, &c.w, c.lambda), true, &mut scratch_c) / tol;
-                    done(left, (&c.w, c.lambda), true, &mut f[1], &mut scratch_r)
+                let left_ok = cur.iter_mut().zip(floors.iter_mut()).all(|(c, f)| {
+                    let mu = c.lambda;
+                    let [kw, cw, mw] = c.left_parts.insert(q.parts(&c.w, true));
+                    let r = (0..n)
+                        .map(|i| kw[i] + mu * cw[i] + mu * mu * mw[i])
+                        .collect();
+                    let left = preconditioned(lu_s, s, (r, &c.w, mu), true, &mut scratch_c) / tol;
+                    done(left, (&c.w, mu), true, &mut f[1], &mut scratch_r)
                 });
                 if left_ok {
                     for (c, f) in cur.iter_mut().zip(floors) {
@@ -608,14 +613,11 @@ pub(super) fn carry(
 /// The right and left state vectors of a carried pair: x = [u; λu] of unit norm and
 /// ψ = conj([(λMᵀ + Ĉᵀ)w; w]) (normalised later against x).
 pub(super) fn state_vectors(q: &Quadratic, c: &Carried) -> (Vec<c64>, Vec<c64>) {
-    let n = q.n();
     let mut x: Vec<c64> = c.u.clone();
     x.extend(c.u.iter().map(|z| z * c.lambda));
     let nx = norm(&x).max(f64::MIN_POSITIVE);
     x.iter_mut().for_each(|z| *z /= nx);
-    let mut z1 = vec![c64::new(0.0, 0.0); n];
-    spmv_t(q.m, &c.w, &mut z1, c.lambda);
-    spmv_t(q.c, &c.w, &mut z1, c64::new(q.cs, 0.0));
+    let mut z1 = q.slope_t(c, c64::new(0.0, 0.0));
     z1.extend(c.w.iter().copied());
     let psi = z1.into_iter().map(|z| z.conj()).collect();
     (x, psi)
