@@ -386,7 +386,7 @@ impl ShiftPattern {
     ) -> Option<BandParts> {
         let plan = self.band.as_ref()?;
         let n = plan.order.len();
-        let one = |a: &Sparse, w: f64| {
+        let laid_out = |a: &Sparse, w: f64| {
             if a.nrows() != n || a.ncols() != n {
                 return None;
             }
@@ -400,9 +400,9 @@ impl ShiftPattern {
             })
         };
         Some(BandParts {
-            k: one(k, ks)?,
-            c: one(c, cs)?,
-            m: one(m, 1.0)?,
+            k: laid_out(k, ks)?,
+            c: laid_out(c, cs)?,
+            m: laid_out(m, 1.0)?,
         })
     }
 
