@@ -1851,18 +1851,44 @@ fn nearest_outside(op: &mut Operator, m: &Sparse, pairs: &[StatePair]) -> Option
         }
         v.col_mut(j + 1).copy_from(&w * faer::Scale(1.0 / after));
     }
+    largest_ritz(&h.submatrix(0, 0, k + 1, k).to_owned(), op.shift, true)
+}
+
+/// The largest |θ| among the elastic Ritz values (|σ + 1/θ| > 10⁻⁶) of an Arnoldi process
+/// with the (k + 1) × k projected matrix `h`, and its residual estimate |h_{k+1,k}|·|y_k| for
+/// the unit Ritz vector y; (0, 0) when there is none. `quick`: the eigenvalues by the
+/// Hessenberg QR and only that one vector by inverse iteration, where `h` allows (k ≥ 3),
+/// instead of faer's general path, which forms every vector (four times the work here).
+fn largest_ritz(h: &Mat<f64>, s: f64, quick: bool) -> Option<(f64, f64)> {
+    let k = h.ncols();
     let hk = h.submatrix(0, 0, k, k).to_owned();
+    let tail = h[(k, k - 1)].abs();
+    let elastic =
+        |t: &c64| t.norm() > 0.0 && (c64::new(s, 0.0) + c64::new(1.0, 0.0) / t).norm() > 1e-6;
+    if quick && k >= 3 {
+        let mut a = vec![0.0; k * k];
+        for j in 0..k {
+            for i in 0..k.min(j + 2) {
+                a[i * k + j] = hk[(i, j)];
+            }
+        }
+        if let Some(theta) = hessenberg_eigenvalues(&mut a, k) {
+            let Some(top) = theta
+                .into_iter()
+                .filter(elastic)
+                .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            else {
+                return Some((0.0, 0.0));
+            };
+            let y = inverse_iteration(&Rows::new(&hk), top, 1, 1, &mut Vec::new());
+            return Some((top.norm(), tail * y[(k - 1, 0)].norm()));
+        }
+    }
     let (theta, y) = small_eigen(&hk, true)?;
     let y = y?;
-    let tail = h[(k, k - 1)].abs();
-    let s = op.shift;
     let mut best: Option<(f64, f64)> = None;
     for (e, t) in theta.iter().enumerate() {
-        if t.norm() == 0.0 {
-            continue;
-        }
-        let lambda = c64::new(s, 0.0) + c64::new(1.0, 0.0) / t;
-        if lambda.norm() <= 1e-6 {
+        if !elastic(t) {
             continue;
         }
         let yn = (0..k).map(|i| y[(i, e)].norm_sqr()).sum::<f64>().sqrt();
@@ -2244,6 +2270,44 @@ mod tests {
                 .expect("one left");
             used[at] = true;
             assert!(d < 1e-10 * big, "{r}: nearest of ours is {d:.1e} away");
+        }
+    }
+
+    /// The deflated check's estimate by the quick path (Hessenberg QR, one vector by inverse
+    /// iteration) equals faer's general path's: on (k + 1) × k Arnoldi matrices of 16 and 5
+    /// columns, with a complex top pair, |θ| agrees to 1e-12 and the residual estimate to 1e-10
+    /// of |h_{k+1,k}|; with the largest value rigid (|σ + 1/θ| ≤ 10⁻⁶), both take the next.
+    #[test]
+    fn quick_largest_ritz_matches_the_general_path() {
+        let s = -1e-3;
+        for (k, rigid) in [(16, false), (5, false), (16, true)] {
+            let mut h = Mat::<f64>::from_fn(k + 1, k, |i, j| {
+                if i <= j + 1 {
+                    pseudo(i * k + j, 11) + if i == j { 0.2 * i as f64 } else { 0.0 }
+                } else {
+                    0.0
+                }
+            });
+            // A dominant complex pair in the leading block.
+            for (i, j, v) in [(0, 0, 4.0), (0, 1, 3.0), (1, 0, -3.0), (1, 1, 4.0)] {
+                h[(i, j)] = v;
+            }
+            if rigid {
+                // An eigenvalue at 1/(−σ) (a rigid-body mode), decoupled at the top.
+                h[(0, 0)] = -1.0 / s;
+                h[(0, 1)] = 0.0;
+                h[(1, 0)] = 0.0;
+            }
+            h[(k, k - 1)] = 0.3;
+            let (t1, r1) = largest_ritz(&h, s, true).unwrap();
+            let (t2, r2) = largest_ritz(&h, s, false).unwrap();
+            assert!((t1 - t2).abs() < 1e-12 * t2, "k {k}: {t1} vs {t2}");
+            assert!((r1 - r2).abs() < 1e-10 * 0.3, "k {k}: {r1:.3e} vs {r2:.3e}");
+            if rigid {
+                assert!(t1 < 0.5 / -s, "k {k}: the rigid value {t1} was taken");
+            } else {
+                assert!(t1 > 4.9, "k {k}: {t1} is not the dominant pair's |θ| (5)");
+            }
         }
     }
 }
