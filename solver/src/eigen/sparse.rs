@@ -637,17 +637,7 @@ impl Arnoldi {
             .unwrap_or(0);
         let banded = band <= 4;
         let hessenberg = band <= 1 && k >= 3;
-        let quick = hessenberg
-            .then(|| {
-                let mut a = vec![0.0; k * k];
-                for j in 0..k {
-                    for i in 0..k.min(j + 2) {
-                        a[i * k + j] = hk[(i, j)];
-                    }
-                }
-                hessenberg_eigenvalues(&mut a, k)
-            })
-            .flatten();
+        let quick = hessenberg.then(|| hessenberg_values(&hk)).flatten();
         let empty = Ritzes {
             hk: Rows::new(&Mat::zeros(0, 0)),
             band: 1,
@@ -881,6 +871,19 @@ fn small_eigen(h: &Mat<f64>, vectors: bool) -> Option<(Vec<c64>, Option<Mat<c64>
         }
     }
     Some((theta, y))
+}
+
+/// [`hessenberg_eigenvalues`] of the upper Hessenberg part of `h` (its entries below the
+/// subdiagonal are not read).
+fn hessenberg_values(h: &Mat<f64>) -> Option<Vec<c64>> {
+    let k = h.nrows();
+    let mut a = vec![0.0; k * k];
+    for j in 0..k {
+        for i in 0..k.min(j + 2) {
+            a[i * k + j] = h[(i, j)];
+        }
+    }
+    hessenberg_eigenvalues(&mut a, k)
 }
 
 /// Eigenvalues of an upper Hessenberg matrix (row-major, overwritten) by the Francis
@@ -1865,24 +1868,16 @@ fn largest_ritz(h: &Mat<f64>, s: f64, quick: bool) -> Option<(f64, f64)> {
     let tail = h[(k, k - 1)].abs();
     let elastic =
         |t: &c64| t.norm() > 0.0 && (c64::new(s, 0.0) + c64::new(1.0, 0.0) / t).norm() > 1e-6;
-    if quick && k >= 3 {
-        let mut a = vec![0.0; k * k];
-        for j in 0..k {
-            for i in 0..k.min(j + 2) {
-                a[i * k + j] = hk[(i, j)];
-            }
-        }
-        if let Some(theta) = hessenberg_eigenvalues(&mut a, k) {
-            let Some(top) = theta
-                .into_iter()
-                .filter(elastic)
-                .max_by(|a, b| a.norm().total_cmp(&b.norm()))
-            else {
-                return Some((0.0, 0.0));
-            };
-            let y = inverse_iteration(&Rows::new(&hk), top, 1, 1, &mut Vec::new());
-            return Some((top.norm(), tail * y[(k - 1, 0)].norm()));
-        }
+    if let Some(theta) = (quick && k >= 3).then(|| hessenberg_values(&hk)).flatten() {
+        let Some(top) = theta
+            .into_iter()
+            .filter(elastic)
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        else {
+            return Some((0.0, 0.0));
+        };
+        let y = inverse_iteration(&Rows::new(&hk), top, 1, 1, &mut Vec::new());
+        return Some((top.norm(), tail * y[(k - 1, 0)].norm()));
     }
     let (theta, y) = small_eigen(&hk, true)?;
     let y = y?;
