@@ -599,3 +599,72 @@ fn one_thread_sweep_matches_threaded_sweep_and_reports_progress() {
     let expected: Vec<(usize, usize)> = (1..=sp.len()).map(|d| (d, sp.len())).collect();
     assert_eq!(*seen, expected);
 }
+
+/// A sweep split over threads (one segment of consecutive speeds per thread, joined in order,
+/// a segment tracked again where a veering is active at its joint) gives the curves of the
+/// one-thread sweep: the same speeds (the halved steps included), the same curves point by
+/// point with the same whirl labels, and the same events. Two, three and five threads put the
+/// joints at different speeds, inside and outside the veerings of the pedestal model and of
+/// the pairs splitting from rest; the progress reaches the length of the list. (Spliced as
+/// tracked, without the replay, the pedestal model's segments after a joint inside its
+/// veering come out different with three threads.)
+#[test]
+fn split_sweep_gives_the_one_thread_curves() {
+    use whirl_solver::analysis::{Method, SweepControl};
+    for (name, top) in [
+        ("friswell_5_9_1", 12000.0),
+        ("pedestal_veering", 20000.0),
+        ("two_rotor_gearbox", 12000.0),
+    ] {
+        let (_, model, system) = load(name);
+        let sp = speeds(top, 41);
+        let run = |threads, control| {
+            let opts = CampbellOptions {
+                modes: 8,
+                method: Method::Sparse,
+                threads,
+                control,
+                ..Default::default()
+            };
+            campbell(&model, &system, &sp, &opts).unwrap()
+        };
+        let single = run(1, None);
+        for threads in [2, 3, 5] {
+            let control = SweepControl::default();
+            let split = run(threads, Some(control.clone()));
+            let at = format!("{name}, {threads} threads");
+            assert_eq!(control.progress(), (sp.len(), sp.len()), "{at}");
+            assert_eq!(split.speeds, single.speeds, "{at}");
+            assert_eq!(split.curves.len(), single.curves.len(), "{at}");
+            for (a, b) in split.curves.iter().zip(&single.curves) {
+                assert_eq!(a.points.len(), b.points.len(), "{at}: curve {}", a.id);
+                for (p, q) in a.points.iter().zip(&b.points) {
+                    assert_eq!((p.step, p.whirl), (q.step, q.whirl), "{at}: curve {}", a.id);
+                    assert!(
+                        rel(p.wd, q.wd) < 1e-9,
+                        "{at}: curve {} at {}: {} vs {}",
+                        a.id,
+                        p.speed,
+                        p.wd,
+                        q.wd
+                    );
+                }
+            }
+            let events = |c: &analysis::Campbell| -> Vec<(usize, EventKind, Vec<usize>)> {
+                c.events
+                    .iter()
+                    .map(|e| (e.step, e.kind, e.curves.clone()))
+                    .collect()
+            };
+            assert_eq!(events(&split), events(&single), "{at}");
+            assert_eq!(split.nc2o.len(), single.nc2o.len(), "{at}");
+            for (x, y) in split.nc2o.iter().zip(&single.nc2o) {
+                assert_eq!(
+                    (x.step, &x.row_curves, &x.col_curves),
+                    (y.step, &y.row_curves, &y.col_curves),
+                    "{at}"
+                );
+            }
+        }
+    }
+}

@@ -81,16 +81,19 @@ impl SweepControl {
         )
     }
 
-    /// Also calls `f(done, total)` on the sweep's thread each time a speed is tracked: for a
-    /// waiter that cannot poll [`SweepControl::progress`] while the sweep runs, such as a
-    /// browser's Web Worker, which posts the progress to its page.
+    /// Also calls `f(done, total)` each time a speed is tracked, on the thread that tracked it
+    /// (with one thread, and on wasm32, the sweep's own; a split sweep's segments report from
+    /// theirs, and two of them may report out of order): for a waiter that cannot poll
+    /// [`SweepControl::progress`] while the sweep runs, such as a browser's Web Worker, which
+    /// posts the progress to its page.
     pub fn on_progress(mut self, f: impl Fn(usize, usize) + Send + Sync + 'static) -> Self {
         self.hook = Some(Arc::new(f));
         self
     }
 
     fn finished(&self, done: usize) {
-        self.done.store(done, Ordering::Relaxed);
+        // Segments of a split sweep report from their own threads, not always in order.
+        self.done.fetch_max(done, Ordering::Relaxed);
         if let Some(f) = &self.hook {
             f(done, self.total.load(Ordering::Relaxed));
         }
@@ -231,6 +234,7 @@ pub enum CampbellError {
 }
 
 /// Modes of one speed with their curve assignment.
+#[derive(Clone)]
 struct Step {
     speed: f64,
     m: Sparse,
@@ -243,6 +247,7 @@ struct Step {
 
 /// B·φ of each mode with its own speed's B, |ψᴴBφ|, and each mode's DOF block when every
 /// mode lies in one (see [`block_of`]).
+#[derive(Clone)]
 struct Own {
     bphi: Vec<Vec<c64>>,
     norm: Vec<f64>,
@@ -277,10 +282,17 @@ impl Step {
         for md in &mut self.modes {
             md.right = Vec::new();
             md.left = Vec::new();
+        }
+        self.strip_shapes();
+        self.m = Sparse::try_new_from_triplets(0, 0, &[]).expect("empty matrix");
+    }
+
+    /// Drops the shapes, orbits and B·φ, keeping the eigenvectors.
+    fn strip_shapes(&mut self) {
+        for md in &mut self.modes {
             md.shape = Vec::new();
             md.orbits = Vec::new();
         }
-        self.m = Sparse::try_new_from_triplets(0, 0, &[]).expect("empty matrix");
         self.own = None;
     }
 }
@@ -664,8 +676,72 @@ struct Sweep<'a> {
     solved: std::collections::HashMap<u64, Step>,
     /// Sparse-solver state for the speeds solved in order (subdivision).
     cache: SparseCache,
-    /// Per curve in a veering: its mode (and mass matrix) from before the veering began.
-    veer_ref: std::collections::HashMap<usize, (Mode, Sparse, usize)>,
+    /// Per curve in a veering: its mode from before the veering began.
+    veer_ref: std::collections::HashMap<usize, VeerRef>,
+    /// Where set, what a later segment of a split sweep keeps for a replay of its tracking
+    /// (its steps then keep their vectors too).
+    record: Option<Replay>,
+    /// NC2O matrices of steps to track, by the speeds of their ends (a replay's).
+    memo: Nc2oMemo,
+}
+
+/// The mode a curve had before the veering it is in began, with its mass matrix, its
+/// partner curve in the veering, and its [`Own`] (formed once: on the 2000-node benchmark
+/// five to seven veerings from rest last the whole sweep).
+struct VeerRef {
+    mode: Mode,
+    m: Sparse,
+    partner: usize,
+    own: Own,
+}
+
+/// The [`Own`] of a few modes, from those of the modes it is made of.
+fn own_of_parts(parts: &[(&Own, usize)]) -> Own {
+    Own {
+        bphi: parts.iter().map(|(o, k)| o.bphi[*k].clone()).collect(),
+        norm: parts.iter().map(|(o, k)| o.norm[*k]).collect(),
+        block: parts
+            .iter()
+            .map(|(o, k)| o.block.as_ref().map(|b| b[*k]))
+            .collect(),
+    }
+}
+
+/// NC2O matrices by the speeds (bit patterns) of their steps' ends.
+type Nc2oMemo = std::collections::HashMap<(u64, u64), Vec<Vec<f64>>>;
+
+/// What a segment of a [`split_sweep`] keeps for a replay of its tracking onto the segment
+/// before: with the steps themselves, which keep their vectors, this is what a replay needs
+/// to track them again as they came from the solver.
+#[derive(Default)]
+struct Replay {
+    /// The NC2O matrix of each step tracked.
+    nc2o: Nc2oMemo,
+    /// Steps as solved, by speed, where the tracking rotated a cluster of their modes.
+    raw: std::collections::HashMap<u64, Step>,
+}
+
+/// Clusters (two or more) of repeated eigenvalues among `modes`, equal to 1e-6 relative.
+fn repeated(modes: &[Mode]) -> Vec<Vec<usize>> {
+    let n = modes.len();
+    let mut done = vec![false; n];
+    let mut out = Vec::new();
+    for i in 0..n {
+        if done[i] {
+            continue;
+        }
+        let li = modes[i].lambda;
+        let cl: Vec<usize> = (i..n)
+            .filter(|&j| (modes[j].lambda - li).norm() <= 1e-6 * li.norm().max(1e-12))
+            .collect();
+        for &j in &cl {
+            done[j] = true;
+        }
+        if cl.len() > 1 {
+            out.push(cl);
+        }
+    }
+    out
 }
 
 /// Consecutive speeds a solver thread takes at a time: a warm start from the neighbouring speed
@@ -699,7 +775,30 @@ fn solve_step(
     })
 }
 
-impl Sweep<'_> {
+impl<'a> Sweep<'a> {
+    fn new(
+        model: &'a FeModel,
+        system: &'a System,
+        opts: &'a CampbellOptions,
+        mode_opts: ModeOptions,
+    ) -> Self {
+        Sweep {
+            model,
+            system,
+            opts,
+            mode_opts,
+            steps: Vec::new(),
+            events: Vec::new(),
+            nc2o: Vec::new(),
+            next_curve: 0,
+            solved: Default::default(),
+            cache: SparseCache::default(),
+            veer_ref: Default::default(),
+            record: None,
+            memo: Default::default(),
+        }
+    }
+
     /// Tracks speed `s`, the `i`-th of the list, onto the curves so far.
     fn track(&mut self, i: usize, s: f64) -> Result<(), SolveError> {
         if i > 0 {
@@ -731,24 +830,13 @@ impl Sweep<'_> {
 
     /// Rotates each cluster of repeated eigenvalues of `a` onto the vectors of `b` that its
     /// eigenspace contains, keeping ψᴴBφ = I inside the cluster, and relabels those modes.
-    fn align_clusters(&self, a: &mut Step, b: &Step) {
-        let n = a.modes.len();
-        let mut done = vec![false; n];
-        for i in 0..n {
-            if done[i] {
-                continue;
-            }
-            let li = a.modes[i].lambda;
-            let cl: Vec<usize> = (i..n)
-                .filter(|&j| (a.modes[j].lambda - li).norm() <= 1e-6 * li.norm().max(1e-12))
-                .collect();
-            for &j in &cl {
-                done[j] = true;
-            }
+    fn align_clusters(&mut self, a: &mut Step, b: &Step) {
+        let clusters = repeated(&a.modes);
+        if let (Some(r), false) = (&mut self.record, clusters.is_empty()) {
+            r.raw.entry(a.speed.to_bits()).or_insert_with(|| a.clone());
+        }
+        for cl in clusters {
             let c = cl.len();
-            if c < 2 {
-                continue;
-            }
             // Coefficients of each b-vector in the cluster basis, and how much of it they hold.
             let coef = |j: usize| -> Vec<c64> {
                 cl.iter()
@@ -829,12 +917,111 @@ impl Sweep<'_> {
         }
     }
 
+    /// Reports a veering of `curves` at `step`, unless the step before reported it already.
+    fn push_veering(&mut self, step: usize, curves: Vec<usize>) {
+        let repeat = self
+            .events
+            .iter()
+            .rev()
+            .take(8)
+            .any(|e| e.kind == EventKind::Veering && e.curves == curves && e.step + 1 >= step);
+        if !repeat {
+            self.events.push(Event {
+                step,
+                kind: EventKind::Veering,
+                curves,
+            });
+        }
+    }
+
+    /// Whether `next`, a sweep that started from this one's last step (the same [`Step`],
+    /// solved once), can be appended as it was tracked ([`Sweep::splice`]): where no veering
+    /// is active at the joint, nothing of this sweep's history bears on how the tracking goes
+    /// on (see [`split_sweep`]).
+    fn splice_ready(&self, next: &Sweep) -> bool {
+        let (Some(joint), Some(first)) = (self.steps.last(), next.steps.first()) else {
+            return false;
+        };
+        self.veer_ref.is_empty()
+            && joint.modes.len() == first.modes.len()
+            && joint.curve.iter().all(Option::is_some)
+    }
+
+    /// See [`Sweep::splice_ready`], which must hold.
+    fn splice(&mut self, next: Sweep<'a>) {
+        // `next` numbered the modes of its first step 0, 1, …; here they are on the curves
+        // this sweep gave them, and the curves `next` started later get numbers after this
+        // sweep's last.
+        let at_joint: Vec<usize> = self
+            .steps
+            .last()
+            .map(|j| j.curve.iter().flatten().copied().collect())
+            .unwrap_or_default();
+        let base = at_joint.len();
+        let fresh = self.next_curve;
+        let id = |c: usize| {
+            if c < base {
+                at_joint[c]
+            } else {
+                fresh + c - base
+            }
+        };
+        self.next_curve += next.next_curve.saturating_sub(base);
+        self.steps.pop();
+        let offset = self.steps.len();
+        let last = next.steps.len().saturating_sub(1);
+        for (k, mut st) in next.steps.into_iter().enumerate() {
+            st.curve = st.curve.iter().map(|c| c.map(id)).collect();
+            if k < last && next.record.is_some() {
+                st.strip();
+            }
+            self.steps.push(st);
+        }
+        for e in next.events {
+            let curves: Vec<usize> = e.curves.iter().map(|&c| id(c)).collect();
+            let step = e.step + offset;
+            if e.kind == EventKind::Veering {
+                self.push_veering(step, curves);
+            } else {
+                self.events.push(Event {
+                    step,
+                    kind: e.kind,
+                    curves,
+                });
+            }
+        }
+        for n in next.nc2o {
+            self.nc2o.push(Nc2oStep {
+                step: n.step + offset,
+                row_curves: n.row_curves.iter().map(|c| c.map(id)).collect(),
+                col_curves: n.col_curves.iter().map(|c| c.map(id)).collect(),
+                matrix: n.matrix,
+            });
+        }
+        self.veer_ref = next
+            .veer_ref
+            .into_iter()
+            .map(|(c, r)| {
+                let partner = id(r.partner);
+                (id(c), VeerRef { partner, ..r })
+            })
+            .collect();
+        self.cache = next.cache;
+    }
+
     /// Tracks from the last accepted step to `target`, bisecting when needed.
     fn advance(&mut self, target: f64, depth: usize) -> Result<(), SolveError> {
         let mut b = self.solve(target)?;
         let mut a = self.steps.pop().expect("a first step");
         self.align_clusters(&mut a, &b);
-        let n = nc2o(&mut a, &mut b, &self.system.blocks);
+        let key = (a.speed.to_bits(), b.speed.to_bits());
+        let n = match self.memo.remove(&key) {
+            Some(n) => n,
+            None => nc2o(&mut a, &mut b, &self.system.blocks),
+        };
+        if let Some(r) = &mut self.record {
+            r.nc2o.insert(key, n.clone());
+        }
         let mut m = assign_with_clusters(&a, &b, &n, self.opts.threshold);
         let tracked = self.opts.modes;
         let failed: Vec<usize> = (0..a.modes.len())
@@ -867,7 +1054,7 @@ impl Sweep<'_> {
         // to mix much.
         let mut active = veer.clone();
         for (i1, c1) in a.curve.iter().enumerate() {
-            let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.2) else {
+            let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.partner) else {
                 continue;
             };
             if let Some(i2) = a.curve.iter().position(|c| *c == Some(partner)) {
@@ -883,19 +1070,28 @@ impl Sweep<'_> {
                 continue;
             };
             for (c, i, partner) in [(c1, i1, c2), (c2, i2, c1)] {
-                self.veer_ref
-                    .entry(c)
-                    .or_insert_with(|| (a.modes[i].clone(), a.m.clone(), partner));
+                self.veer_ref.entry(c).or_insert_with(|| {
+                    let n = a.modes[i].right.len() / 2;
+                    let map = block_map(&self.system.blocks, n);
+                    VeerRef {
+                        mode: a.modes[i].clone(),
+                        m: a.m.clone(),
+                        partner,
+                        own: own_of(&[&a.modes[i]], &a.m, map.as_deref()),
+                    }
+                });
                 veering_curves.push(c);
             }
-            let (r1, m1, _) = &self.veer_ref[&c1];
-            let (r2, m2, _) = &self.veer_ref[&c2];
+            let (v1, v2) = (&self.veer_ref[&c1], &self.veer_ref[&c2]);
+            let (r1, m1, r2, m2) = (&v1.mode, &v1.m, &v2.mode, &v2.m);
             // s[x][y]: NC2O of curve x's reference with mode j_y. One 2×2 product when both
             // references share a mass matrix (no speed-dependent mass), else entry by entry.
             let s = if same_sparse(m1, m2) {
+                let own_r = own_of_parts(&[(&v1.own, 0), (&v2.own, 0)]);
+                let own_b = b.own.as_ref().map(|o| own_of_parts(&[(o, j1), (o, j2)]));
                 nc2o_of(
-                    (&[r1, r2], m1, None),
-                    (&[&b.modes[j1], &b.modes[j2]], &b.m, None),
+                    (&[r1, r2], m1, Some(&own_r)),
+                    (&[&b.modes[j1], &b.modes[j2]], &b.m, own_b.as_ref()),
                     &self.system.blocks,
                 )
             } else {
@@ -974,17 +1170,7 @@ impl Sweep<'_> {
         }
         for (i1, i2) in veer {
             let curves: Vec<usize> = [a.curve[i1], a.curve[i2]].into_iter().flatten().collect();
-            let repeat =
-                self.events.iter().rev().take(8).any(|e| {
-                    e.kind == EventKind::Veering && e.curves == curves && e.step + 1 >= step
-                });
-            if !repeat {
-                self.events.push(Event {
-                    step,
-                    kind: EventKind::Veering,
-                    curves,
-                });
-            }
+            self.push_veering(step, curves);
         }
         self.nc2o.push(Nc2oStep {
             step,
@@ -992,8 +1178,14 @@ impl Sweep<'_> {
             col_curves: b.curve.clone(),
             matrix: n,
         });
-        // Only the newest step's vectors are needed from here on.
-        a.strip();
+        // Only the newest step's vectors are needed from here on; a replay needs the
+        // eigenvectors of them all, but neither shapes nor orbits, nor B·φ (of two modes a
+        // step at most, where a veering is active).
+        if self.record.is_none() {
+            a.strip();
+        } else {
+            a.strip_shapes();
+        }
         self.steps.push(a);
         self.steps.push(b);
         Ok(())
@@ -1047,6 +1239,241 @@ pub fn check_speeds(speeds: &[f64]) -> Result<(), CampbellError> {
     Ok(())
 }
 
+/// A sweep whose steps' eigenvectors would take more than this, kept for every speed, is
+/// solved by [`interleaved_sweep`] instead of [`split_sweep`], which may keep them for most of
+/// the list (the 340-DOF benchmark sweep about 43 MB by [`kept_bytes`]; the 2000-node one,
+/// 1.2 GB, goes the interleaved way).
+const SPLIT_BUDGET: usize = 128 << 20;
+
+/// About what [`split_sweep`] may keep of a sweep: for every speed, `window` modes, each with
+/// its right and left state vectors (2n complex numbers each) and its shape on the n DOFs.
+fn kept_bytes(system: &System, window: usize, speeds: usize) -> usize {
+    let per_mode = 5 * system.dofs.n() * std::mem::size_of::<c64>();
+    speeds.saturating_mul(window).saturating_mul(per_mode)
+}
+
+/// The first speed of each segment of a [`split_sweep`], and the last speed of the list:
+/// `segments` + 1 indices, cutting the list into runs as long as each other to within one. (A
+/// sweep from rest costs more in its first steps, where the repeated pairs of an isotropic rotor
+/// split and a step is halved; a later segment keeps its steps' eigenvectors for a replay. On
+/// the 340-DOF benchmark rotor, cut in the middle, the two take about as long as each other.)
+fn segment_cuts(speeds: &[f64], segments: usize) -> Vec<usize> {
+    let rest = speeds.len() - 1;
+    let t = segments.clamp(1, rest.max(1));
+    (0..=t).map(|k| k * rest / t).collect()
+}
+
+/// Error of a thread whose neighbour stopped (the neighbour's own error is the one to report).
+const STOPPED: &str = "a solver thread stopped";
+
+/// Solves and tracks `speeds`, one segment of a split sweep: its first step also goes to the
+/// segment before (`ship`), and its last is the first step of the segment after (`take`).
+fn run_segment<'a>(
+    mut sw: Sweep<'a>,
+    speeds: &[f64],
+    window: usize,
+    ship: Option<std::sync::mpsc::SyncSender<Step>>,
+    take: Option<std::sync::mpsc::Receiver<Step>>,
+    control: &SweepControl,
+    done: &AtomicUsize,
+) -> Result<Sweep<'a>, CampbellError> {
+    let last = speeds.len() - 1;
+    for (k, &s) in speeds.iter().enumerate() {
+        if control.is_cancelled() {
+            return Err(CampbellError::Cancelled);
+        }
+        let step = match &take {
+            Some(rx) if k == last => rx
+                .recv()
+                .map_err(|_| SolveError::Unsupported(STOPPED.into()))?,
+            _ => solve_step(sw.model, sw.system, &sw.mode_opts, window, s, &mut sw.cache)?,
+        };
+        if let (Some(tx), 0) = (&ship, k) {
+            // The segment before may have stopped already; its error is reported.
+            let _ = tx.send(step.clone());
+        }
+        sw.solved.insert(s.to_bits(), step);
+        sw.track(k, s)?;
+        // The first speed of a later segment is the last of the one before, counted there.
+        if k > 0 || ship.is_none() {
+            control.finished(done.fetch_add(1, Ordering::Relaxed) + 1);
+        }
+    }
+    Ok(sw)
+}
+
+/// The sweep cut into one segment of consecutive speeds per thread ([`segment_cuts`]), each
+/// solved and tracked on its own thread, warm-starting from its own previous speed; the
+/// segments are then joined in order. Neighbouring segments share their joint speed, solved
+/// once by the later one, so that the two sweeps meet on the same modes.
+///
+/// Where no veering is active at a joint, nothing of the earlier sweep's history bears on the
+/// tracking after it, and the later segment is spliced on as it was tracked. Where one is
+/// active, the curves through it keep shapes from before the joint, which the later segment
+/// never saw: its steps are then tracked again after the earlier segment's last, from the
+/// solutions it kept, exactly as a single sweep would have tracked them. Either way the curves
+/// are those of one sweep through the list. (On the 340-DOF benchmark rotor three veerings
+/// from rest are still active at the joint, and its second half is tracked again in 4–6 ms;
+/// `whirl bench` gave 0.119–0.125 s for the sweep against 0.136–0.142 s with runs of speeds
+/// solved by two threads and tracked in order by a third, whose steps' memory passed from
+/// thread to thread.)
+fn split_sweep<'a>(
+    model: &'a FeModel,
+    system: &'a System,
+    opts: &'a CampbellOptions,
+    mode_opts: &ModeOptions,
+    speeds: &[f64],
+    threads: usize,
+    control: &SweepControl,
+) -> Result<Sweep<'a>, CampbellError> {
+    let window = opts.modes + opts.margin;
+    let cuts = segment_cuts(speeds, threads);
+    let segments = cuts.len() - 1;
+    let done = AtomicUsize::new(0);
+    let mut links: Vec<_> = (1..segments)
+        .map(|_| std::sync::mpsc::sync_channel::<Step>(1))
+        .map(|(tx, rx)| (Some(tx), Some(rx)))
+        .collect();
+    let results: Vec<Result<Sweep, CampbellError>> = std::thread::scope(|scope| {
+        let mut handles = Vec::with_capacity(segments);
+        for t in 0..segments {
+            let part = &speeds[cuts[t]..=cuts[t + 1]];
+            let ship = t.checked_sub(1).and_then(|p| links[p].0.take());
+            let take = links.get_mut(t).and_then(|l| l.1.take());
+            let mut sw = Sweep::new(model, system, opts, mode_opts.clone());
+            if t > 0 {
+                sw.record = Some(Replay::default());
+            }
+            let done = &done;
+            let run = move || run_segment(sw, part, window, ship, take, control, done);
+            handles.push(if t > 0 {
+                Ok(scope.spawn(run))
+            } else {
+                Err(run)
+            });
+        }
+        // The first segment runs on this thread.
+        handles
+            .into_iter()
+            .map(|h| match h {
+                Ok(handle) => handle.join().unwrap_or_else(|_| {
+                    Err(SolveError::Unsupported("a solver thread panicked".into()).into())
+                }),
+                Err(run) => run(),
+            })
+            .collect()
+    });
+    let mut parts = Vec::with_capacity(segments);
+    let mut first_error = None;
+    for r in results {
+        match r {
+            Ok(p) => parts.push(p),
+            Err(CampbellError::Solve(SolveError::Unsupported(m))) if m == STOPPED => {
+                first_error.get_or_insert(CampbellError::Solve(SolveError::Unsupported(m)));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    let mut parts = parts.into_iter();
+    let mut sw = parts.next().expect("a first segment");
+    for (t, mut next) in (1..).zip(parts) {
+        if sw.splice_ready(&next) {
+            sw.splice(next);
+            continue;
+        }
+        // Tracked again from the end of `sw`, as one sweep would have tracked them: the
+        // steps as they were solved (the joint is `sw`'s own last), with their NC2O matrices.
+        let record = next.record.take().unwrap_or_default();
+        let mut raw = record.raw;
+        sw.memo = record.nc2o;
+        for st in next.steps.into_iter().skip(1) {
+            let mut st = raw.remove(&st.speed.to_bits()).unwrap_or(st);
+            st.curve = vec![None; st.modes.len()];
+            sw.solved.insert(st.speed.to_bits(), st);
+        }
+        for &s in &speeds[cuts[t] + 1..=cuts[t + 1]] {
+            sw.advance(s, 0)?;
+        }
+        sw.memo.clear();
+        sw.solved.clear();
+        sw.cache = next.cache;
+    }
+    Ok(sw)
+}
+
+/// The speeds solved by worker threads (thread t takes every T-th run of about [`RUN`]
+/// consecutive speeds, warm-starting from its own previous one, which is the neighbouring speed
+/// but at the start of a run) while this thread tracks them in order. Bounded channels keep
+/// only a few steps' eigenvectors alive at a time, whatever the length of the sweep.
+fn interleaved_sweep<'a>(
+    model: &'a FeModel,
+    system: &'a System,
+    opts: &'a CampbellOptions,
+    mode_opts: ModeOptions,
+    speeds: &[f64],
+    threads: usize,
+    control: &SweepControl,
+) -> Result<Sweep<'a>, CampbellError> {
+    let window = opts.modes + opts.margin;
+    let mut sw = Sweep::new(model, system, opts, mode_opts.clone());
+    // Runs of about RUN speeds after the first, as many for every thread and of lengths within
+    // one of each other, so that no thread is left solving the last run alone; `owner[i]`:
+    // who solves i (the first speed goes with the first run).
+    let rest = speeds.len() - 1;
+    let runs = threads * rest.div_ceil(threads * RUN).max(1);
+    let owner: Vec<usize> = (0..speeds.len())
+        .map(|i| (i.saturating_sub(1) * runs / rest.max(1)) % threads)
+        .collect();
+    std::thread::scope(|scope| -> Result<(), CampbellError> {
+        // Every thread starts on its own (its symbolic analyses, and the blocks that no
+        // speed term touches, which it then solves only once), all at the same time; the
+        // first speed's solver state also comes back, for the solves of this thread (when
+        // a step is halved).
+        type Solved = Result<(Step, Option<SparseCache>), SolveError>;
+        let mut inbox = Vec::with_capacity(threads);
+        for t in 0..threads {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Solved>(RUN + 2);
+            inbox.push(rx);
+            let mo = &mode_opts;
+            let owner = &owner;
+            scope.spawn(move || {
+                let mut cache = SparseCache::default();
+                let mine = speeds.iter().enumerate().filter(|(i, _)| owner[*i] == t);
+                for (i, &s) in mine {
+                    if control.is_cancelled() {
+                        break;
+                    }
+                    let r = solve_step(model, system, mo, window, s, &mut cache)
+                        .map(|st| (st, (i == 0).then(|| cache.clone())));
+                    let failed = r.is_err();
+                    if tx.send(r).is_err() || failed {
+                        break;
+                    }
+                }
+            });
+        }
+        for (i, &s) in speeds.iter().enumerate() {
+            if control.is_cancelled() {
+                return Err(CampbellError::Cancelled);
+            }
+            let (st, cache) = inbox[owner[i]]
+                .recv()
+                .unwrap_or_else(|_| Err(SolveError::Unsupported(STOPPED.into())))?;
+            if let Some(c) = cache {
+                sw.cache = c;
+            }
+            sw.solved.insert(s.to_bits(), st);
+            sw.track(i, s)?;
+            control.finished(i + 1);
+        }
+        Ok(())
+    })?;
+    Ok(sw)
+}
+
 /// The Campbell diagram over `speeds` (rad/s, increasing), dense eigensolver.
 pub fn campbell(
     model: &FeModel,
@@ -1069,31 +1496,12 @@ pub fn campbell(
     // One frequency scale for the whole sweep, so that state vectors compare across speeds.
     let sm = system.at_speed(speeds[0]);
     let scale = crate::eigen::sparse_frequency_scale(&sm.m, &sm.k);
-    let mut sw = Sweep {
-        model,
-        system,
-        opts,
-        mode_opts: ModeOptions {
-            scale: Some(scale),
-            method: opts.method,
-            count: (opts.method == Method::Sparse).then_some(opts.modes + opts.margin),
-            ..ModeOptions::default()
-        },
-        steps: Vec::new(),
-        events: Vec::new(),
-        nc2o: Vec::new(),
-        next_curve: 0,
-        solved: Default::default(),
-        cache: SparseCache::default(),
-        veer_ref: Default::default(),
+    let mode_opts = ModeOptions {
+        scale: Some(scale),
+        method: opts.method,
+        count: (opts.method == Method::Sparse).then_some(opts.modes + opts.margin),
+        ..ModeOptions::default()
     };
-    // The speeds of the list are independent: worker threads solve them (thread t takes every
-    // T-th run of about RUN consecutive speeds, warm-starting from its own previous one, which
-    // is the neighbouring speed but at the start of a run) while this thread tracks them in
-    // order.
-    // Bounded channels keep only a few steps' eigenvectors alive at a time, whatever the
-    // length of the sweep. With one thread (or on wasm32, which cannot spawn one) the tracking
-    // solves each speed itself.
     let threads = if opts.threads > 0 {
         opts.threads
     } else {
@@ -1101,19 +1509,12 @@ pub fn campbell(
     }
     .clamp(1, speeds.len());
     let window = opts.modes + opts.margin;
-    let mode_opts = sw.mode_opts.clone();
     let control = opts.control.clone().unwrap_or_default();
     control.total.store(speeds.len(), Ordering::Relaxed);
     control.done.store(0, Ordering::Relaxed);
-    // Runs of about RUN speeds after the first, as many for every thread and of lengths within
-    // one of each other, so that no thread is left solving the last run alone; `owner[i]`:
-    // who solves i (the first speed goes with the first run).
-    let rest = speeds.len() - 1;
-    let runs = threads * rest.div_ceil(threads * RUN).max(1);
-    let owner: Vec<usize> = (0..speeds.len())
-        .map(|i| (i.saturating_sub(1) * runs / rest.max(1)) % threads)
-        .collect();
-    if opts.threads == 1 || cfg!(target_arch = "wasm32") {
+    let sw = if opts.threads == 1 || threads == 1 || cfg!(target_arch = "wasm32") {
+        // One thread (wasm32 cannot spawn one): the tracking solves each speed itself.
+        let mut sw = Sweep::new(model, system, opts, mode_opts);
         for (i, &s) in speeds.iter().enumerate() {
             if control.is_cancelled() {
                 return Err(CampbellError::Cancelled);
@@ -1121,53 +1522,12 @@ pub fn campbell(
             sw.track(i, s)?;
             control.finished(i + 1);
         }
+        sw
+    } else if kept_bytes(system, window, speeds.len()) <= SPLIT_BUDGET {
+        split_sweep(model, system, opts, &mode_opts, speeds, threads, &control)?
     } else {
-        std::thread::scope(|scope| -> Result<(), CampbellError> {
-            // Every thread starts on its own (its symbolic analyses, and the blocks that no
-            // speed term touches, which it then solves only once), all at the same time; the
-            // first speed's solver state also comes back, for the solves of this thread (when
-            // a step is halved).
-            type Solved = Result<(Step, Option<SparseCache>), SolveError>;
-            let mut inbox = Vec::with_capacity(threads);
-            for t in 0..threads {
-                let (tx, rx) = std::sync::mpsc::sync_channel::<Solved>(RUN + 2);
-                inbox.push(rx);
-                let mo = &mode_opts;
-                let control = &control;
-                let owner = &owner;
-                scope.spawn(move || {
-                    let mut cache = SparseCache::default();
-                    let mine = speeds.iter().enumerate().filter(|(i, _)| owner[*i] == t);
-                    for (i, &s) in mine {
-                        if control.is_cancelled() {
-                            break;
-                        }
-                        let r = solve_step(model, system, mo, window, s, &mut cache)
-                            .map(|st| (st, (i == 0).then(|| cache.clone())));
-                        let failed = r.is_err();
-                        if tx.send(r).is_err() || failed {
-                            break;
-                        }
-                    }
-                });
-            }
-            for (i, &s) in speeds.iter().enumerate() {
-                if control.is_cancelled() {
-                    return Err(CampbellError::Cancelled);
-                }
-                let (st, cache) = inbox[owner[i]].recv().unwrap_or_else(|_| {
-                    Err(SolveError::Unsupported("a solver thread stopped".into()))
-                })?;
-                if let Some(c) = cache {
-                    sw.cache = c;
-                }
-                sw.solved.insert(s.to_bits(), st);
-                sw.track(i, s)?;
-                control.finished(i + 1);
-            }
-            Ok(())
-        })?;
-    }
+        interleaved_sweep(model, system, opts, mode_opts, speeds, threads, &control)?
+    };
 
     // Curves from the per-step assignments; keep those that are ever among the tracked lowest.
     let mut points: Vec<Vec<CurvePoint>> = vec![Vec::new(); sw.next_curve];
