@@ -1311,8 +1311,9 @@ fn run_segment<'a>(
 /// tracking after it, and the later segment is spliced on as it was tracked. Where one is
 /// active, the curves through it keep shapes from before the joint, which the later segment
 /// never saw: its steps are then tracked again after the earlier segment's last, from the
-/// solutions it kept, exactly as a single sweep would have tracked them. Either way the curves
-/// are those of one sweep through the list. (On the 340-DOF benchmark rotor three veerings
+/// solutions it kept, as a single sweep would have tracked them. Either way the curves are
+/// those of one sweep through the list, to the rounding of solves warm-started from other
+/// speeds. (On the 340-DOF benchmark rotor three veerings
 /// from rest are still active at the joint, and its second half is tracked again in 4–6 ms;
 /// `whirl bench` gave 0.119–0.125 s for the sweep against 0.136–0.142 s with runs of speeds
 /// solved by two threads and tracked in order by a third, whose steps' memory passed from
