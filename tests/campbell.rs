@@ -556,62 +556,57 @@ fn sparse_sweep_matches_dense_sweep() {
     }
 }
 
-/// With one thread (as on wasm32, which has none) the sweep solves each speed as the tracking
-/// reaches it: the same curves as the threaded sweep, and the progress hook sees every speed.
-#[test]
-fn one_thread_sweep_matches_threaded_sweep_and_reports_progress() {
-    use std::sync::{Arc, Mutex};
-    use whirl_solver::analysis::{Method, SweepControl};
-    let (_, model, system) = load("friswell_5_9_5");
-    let sp = speeds(8000.0, 17);
-    let seen = Arc::new(Mutex::new(Vec::new()));
-    let log = seen.clone();
-    let control = SweepControl::default().on_progress(move |done, total| {
-        log.lock().unwrap().push((done, total));
-    });
-    let run = |threads, control| {
-        let opts = CampbellOptions {
-            modes: 8,
-            method: Method::Sparse,
-            threads,
-            control,
-            ..Default::default()
-        };
-        campbell(&model, &system, &sp, &opts).unwrap()
-    };
-    let (threaded, single) = (run(0, None), run(1, Some(control)));
-    assert_eq!(threaded.speeds, single.speeds);
-    assert_eq!(threaded.curves.len(), single.curves.len());
-    for (a, b) in threaded.curves.iter().zip(&single.curves) {
-        assert_eq!(a.points.len(), b.points.len(), "curve {}", a.id);
+/// The same speeds (the halved steps included), the same curves point by point with the same
+/// whirl labels, and the same events.
+fn assert_same_sweep(got: &analysis::Campbell, want: &analysis::Campbell, at: &str) {
+    assert_eq!(got.speeds, want.speeds, "{at}");
+    assert_eq!(got.curves.len(), want.curves.len(), "{at}");
+    for (a, b) in got.curves.iter().zip(&want.curves) {
+        assert_eq!(a.points.len(), b.points.len(), "{at}: curve {}", a.id);
         for (p, q) in a.points.iter().zip(&b.points) {
-            assert_eq!(p.whirl, q.whirl, "curve {} at {}", a.id, p.speed);
+            assert_eq!((p.step, p.whirl), (q.step, q.whirl), "{at}: curve {}", a.id);
             assert!(
                 rel(p.wd, q.wd) < 1e-9,
-                "curve {}: {} vs {}",
+                "{at}: curve {} at {}: {} vs {}",
                 a.id,
+                p.speed,
                 p.wd,
                 q.wd
             );
         }
     }
-    let seen = seen.lock().unwrap();
-    let expected: Vec<(usize, usize)> = (1..=sp.len()).map(|d| (d, sp.len())).collect();
-    assert_eq!(*seen, expected);
+    let events = |c: &analysis::Campbell| -> Vec<(usize, EventKind, Vec<usize>)> {
+        c.events
+            .iter()
+            .map(|e| (e.step, e.kind, e.curves.clone()))
+            .collect()
+    };
+    assert_eq!(events(got), events(want), "{at}");
+    assert_eq!(got.nc2o.len(), want.nc2o.len(), "{at}");
+    for (x, y) in got.nc2o.iter().zip(&want.nc2o) {
+        assert_eq!(
+            (x.step, &x.row_curves, &x.col_curves),
+            (y.step, &y.row_curves, &y.col_curves),
+            "{at}"
+        );
+    }
 }
 
-/// A sweep split over threads (one segment of consecutive speeds per thread, joined in order,
-/// a segment tracked again where a veering is active at its joint) gives the curves of the
-/// one-thread sweep: the same speeds (the halved steps included), the same curves point by
-/// point with the same whirl labels, and the same events. Two, three and five threads put the
-/// joints at different speeds, inside and outside the veerings of the pedestal model and of
-/// the pairs splitting from rest; the progress reaches the length of the list. (Spliced as
-/// tracked, without the replay, the pedestal model's segments after a joint inside its
-/// veering come out different with three threads.)
+/// With one thread (as on wasm32, which has none) the sweep solves each speed as the tracking
+/// reaches it, and the progress hook sees every speed in order. A sweep split over threads
+/// (one segment of consecutive speeds per thread, joined in order, a segment tracked again
+/// where a veering is active at its joint) gives the curves of the one-thread sweep
+/// ([`assert_same_sweep`]), and its progress reaches the length of the list. Two, three and
+/// six threads put the joints at different speeds, inside and outside the veerings of the
+/// pedestal model and of the pairs splitting from rest. (Spliced as tracked, without the
+/// replay, the pedestal model's segments after a joint inside its veering come out different
+/// with six threads; the solver's unit test joins that sweep at every speed.)
 #[test]
-fn split_sweep_gives_the_one_thread_curves() {
+fn split_sweeps_give_the_one_thread_curves_and_progress() {
+    use std::sync::{Arc, Mutex};
     use whirl_solver::analysis::{Method, SweepControl};
     for (name, top) in [
+        ("friswell_5_9_5", 8000.0),
         ("friswell_5_9_1", 12000.0),
         ("pedestal_veering", 20000.0),
         ("two_rotor_gearbox", 12000.0),
@@ -628,43 +623,20 @@ fn split_sweep_gives_the_one_thread_curves() {
             };
             campbell(&model, &system, &sp, &opts).unwrap()
         };
-        let single = run(1, None);
-        for threads in [2, 3, 5] {
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let log = seen.clone();
+        let hook = SweepControl::default().on_progress(move |done, total| {
+            log.lock().unwrap().push((done, total));
+        });
+        let single = run(1, Some(hook));
+        let expected: Vec<(usize, usize)> = (1..=sp.len()).map(|d| (d, sp.len())).collect();
+        assert_eq!(*seen.lock().unwrap(), expected, "{name}");
+        for threads in [0, 2, 3, 6] {
             let control = SweepControl::default();
             let split = run(threads, Some(control.clone()));
             let at = format!("{name}, {threads} threads");
             assert_eq!(control.progress(), (sp.len(), sp.len()), "{at}");
-            assert_eq!(split.speeds, single.speeds, "{at}");
-            assert_eq!(split.curves.len(), single.curves.len(), "{at}");
-            for (a, b) in split.curves.iter().zip(&single.curves) {
-                assert_eq!(a.points.len(), b.points.len(), "{at}: curve {}", a.id);
-                for (p, q) in a.points.iter().zip(&b.points) {
-                    assert_eq!((p.step, p.whirl), (q.step, q.whirl), "{at}: curve {}", a.id);
-                    assert!(
-                        rel(p.wd, q.wd) < 1e-9,
-                        "{at}: curve {} at {}: {} vs {}",
-                        a.id,
-                        p.speed,
-                        p.wd,
-                        q.wd
-                    );
-                }
-            }
-            let events = |c: &analysis::Campbell| -> Vec<(usize, EventKind, Vec<usize>)> {
-                c.events
-                    .iter()
-                    .map(|e| (e.step, e.kind, e.curves.clone()))
-                    .collect()
-            };
-            assert_eq!(events(&split), events(&single), "{at}");
-            assert_eq!(split.nc2o.len(), single.nc2o.len(), "{at}");
-            for (x, y) in split.nc2o.iter().zip(&single.nc2o) {
-                assert_eq!(
-                    (x.step, &x.row_curves, &x.col_curves),
-                    (y.step, &y.row_curves, &y.col_curves),
-                    "{at}"
-                );
-            }
+            assert_same_sweep(&split, &single, &at);
         }
     }
 }

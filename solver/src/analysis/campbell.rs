@@ -1252,15 +1252,24 @@ fn kept_bytes(system: &System, window: usize, speeds: usize) -> usize {
     speeds.saturating_mul(window).saturating_mul(per_mode)
 }
 
+/// Speeds by which the first segment of a split sweep from rest is shorter than the others.
+/// Its first steps cost more: the repeated pairs of an isotropic rotor split there, which
+/// takes two Krylov solves more (about 10 ms on the 340-DOF benchmark rotor, five speeds'
+/// carry), while a later segment spends about 5 ms keeping its eigenvectors for a replay. On
+/// that rotor, run alternately, 0.111–0.114 s at best against 0.117–0.118 s for equal halves.
+const REST_HEAD: usize = 4;
+
 /// The first speed of each segment of a [`split_sweep`], and the last speed of the list:
-/// `segments` + 1 indices, cutting the list into runs as long as each other to within one. (A
-/// sweep from rest costs more in its first steps, where the repeated pairs of an isotropic rotor
-/// split and a step is halved; a later segment keeps its steps' eigenvectors for a replay. On
-/// the 340-DOF benchmark rotor, cut in the middle, the two take about as long as each other.)
+/// `segments` + 1 indices, cutting the list into runs as long as each other to within one,
+/// except that a sweep from rest starts with a shorter one ([`REST_HEAD`]).
 fn segment_cuts(speeds: &[f64], segments: usize) -> Vec<usize> {
     let rest = speeds.len() - 1;
     let t = segments.clamp(1, rest.max(1));
-    (0..=t).map(|k| k * rest / t).collect()
+    let mut cuts: Vec<usize> = (0..=t).map(|k| k * rest / t).collect();
+    if t > 1 && speeds[0] == 0.0 {
+        cuts[1] = cuts[1].saturating_sub(REST_HEAD).max(1);
+    }
+    cuts
 }
 
 /// Error of a thread whose neighbour stopped (the neighbour's own error is the one to report).
@@ -1318,17 +1327,19 @@ fn run_segment<'a>(
 /// `whirl bench` gave 0.119–0.125 s for the sweep against 0.136–0.142 s with runs of speeds
 /// solved by two threads and tracked in order by a third, whose steps' memory passed from
 /// thread to thread.)
+///
+/// `cuts` are the indices of [`segment_cuts`]; the number of joints tracked again comes back
+/// with the sweep.
 fn split_sweep<'a>(
     model: &'a FeModel,
     system: &'a System,
     opts: &'a CampbellOptions,
     mode_opts: &ModeOptions,
     speeds: &[f64],
-    threads: usize,
+    cuts: &[usize],
     control: &SweepControl,
-) -> Result<Sweep<'a>, CampbellError> {
+) -> Result<(Sweep<'a>, usize), CampbellError> {
     let window = opts.modes + opts.margin;
-    let cuts = segment_cuts(speeds, threads);
     let segments = cuts.len() - 1;
     let done = AtomicUsize::new(0);
     let mut links: Vec<_> = (1..segments)
@@ -1380,11 +1391,13 @@ fn split_sweep<'a>(
     }
     let mut parts = parts.into_iter();
     let mut sw = parts.next().expect("a first segment");
+    let mut replayed = 0;
     for (t, mut next) in (1..).zip(parts) {
         if sw.splice_ready(&next) {
             sw.splice(next);
             continue;
         }
+        replayed += 1;
         // Tracked again from the end of `sw`, as one sweep would have tracked them: the
         // steps as they were solved (the joint is `sw`'s own last), with their NC2O matrices.
         let record = next.record.take().unwrap_or_default();
@@ -1402,7 +1415,7 @@ fn split_sweep<'a>(
         sw.solved.clear();
         sw.cache = next.cache;
     }
-    Ok(sw)
+    Ok((sw, replayed))
 }
 
 /// The speeds solved by worker threads (thread t takes every T-th run of about [`RUN`]
@@ -1525,12 +1538,18 @@ pub fn campbell(
         }
         sw
     } else if kept_bytes(system, window, speeds.len()) <= SPLIT_BUDGET {
-        split_sweep(model, system, opts, &mode_opts, speeds, threads, &control)?
+        let cuts = segment_cuts(speeds, threads);
+        split_sweep(model, system, opts, &mode_opts, speeds, &cuts, &control)?.0
     } else {
         interleaved_sweep(model, system, opts, mode_opts, speeds, threads, &control)?
     };
 
-    // Curves from the per-step assignments; keep those that are ever among the tracked lowest.
+    Ok(finish(sw, opts))
+}
+
+/// The Campbell diagram of a tracked sweep: curves from the per-step assignments, those that
+/// are ever among the tracked lowest, renumbered in order.
+fn finish(sw: Sweep, opts: &CampbellOptions) -> Campbell {
     let mut points: Vec<Vec<CurvePoint>> = vec![Vec::new(); sw.next_curve];
     let mut keep = vec![false; sw.next_curve];
     for (k, st) in sw.steps.iter().enumerate() {
@@ -1589,12 +1608,12 @@ pub fn campbell(
             ..s
         })
         .collect();
-    Ok(Campbell {
+    Campbell {
         speeds: sw.steps.iter().map(|s| s.speed).collect(),
         curves,
         events,
         nc2o,
-    })
+    }
 }
 
 /// For every curve whose damping changes from positive to negative, the first such speed, by
@@ -1710,6 +1729,67 @@ mod tests {
     /// group), two pairs a step later; the lower pair's shapes mix (NC2O 0.6 and 0.5, below
     /// the threshold), the upper pair's match. The mixing pair is matched as a subspace, by
     /// its larger entries, instead of failing (which halved the step twice).
+    /// A sweep split in two at every speed of the list (the pedestal model of
+    /// `tests/campbell.rs`, whose conical and pedestal modes veer) gives the one-thread
+    /// sweep's speeds, curves, whirl labels and events, whichever speed the joint lies at; some
+    /// of the joints lie inside a veering and are tracked again. (Spliced as tracked instead,
+    /// the joints inside the veering give other curves.)
+    #[test]
+    fn a_split_sweep_joined_anywhere_is_one_sweep() {
+        let text = include_str!("../../../assets/models/pedestal_veering.toml");
+        let (_, model) = crate::model::load_str(text, "pedestal_veering.toml").unwrap();
+        let system = System::assemble(&model);
+        let top = 20000.0 * std::f64::consts::PI / 30.0;
+        let speeds: Vec<f64> = (0..41).map(|i| top * i as f64 / 40.0).collect();
+        let opts = CampbellOptions {
+            modes: 8,
+            method: Method::Sparse,
+            threads: 1,
+            ..Default::default()
+        };
+        let one = campbell(&model, &system, &speeds, &opts).unwrap();
+        let sm = system.at_speed(speeds[0]);
+        let mode_opts = ModeOptions {
+            scale: Some(crate::eigen::sparse_frequency_scale(&sm.m, &sm.k)),
+            method: Method::Sparse,
+            count: Some(opts.modes + opts.margin),
+            ..ModeOptions::default()
+        };
+        let control = SweepControl::default();
+        let events = |c: &Campbell| -> Vec<(usize, EventKind, Vec<usize>)> {
+            c.events
+                .iter()
+                .map(|e| (e.step, e.kind, e.curves.clone()))
+                .collect()
+        };
+        let mut replayed = 0;
+        for c in 1..speeds.len() - 1 {
+            let cuts = [0, c, speeds.len() - 1];
+            let (sw, r) =
+                split_sweep(&model, &system, &opts, &mode_opts, &speeds, &cuts, &control).unwrap();
+            replayed += r;
+            let split = finish(sw, &opts);
+            assert_eq!(split.speeds, one.speeds, "joint {c}");
+            assert_eq!(split.curves.len(), one.curves.len(), "joint {c}");
+            for (a, b) in split.curves.iter().zip(&one.curves) {
+                assert_eq!(a.points.len(), b.points.len(), "joint {c}, curve {}", a.id);
+                for (p, q) in a.points.iter().zip(&b.points) {
+                    assert_eq!((p.step, p.whirl), (q.step, q.whirl), "joint {c}");
+                    assert!(
+                        (p.wd - q.wd).abs() <= 1e-9 * q.wd.abs().max(1.0),
+                        "joint {c}, curve {} at step {}: {} vs {}",
+                        a.id,
+                        p.step,
+                        p.wd,
+                        q.wd
+                    );
+                }
+            }
+            assert_eq!(events(&split), events(&one), "joint {c}");
+        }
+        assert!(replayed > 0, "no joint lay inside a veering");
+    }
+
     #[test]
     fn a_group_that_splits_is_matched_by_its_failed_members() {
         let c = |re: f64, im: f64| c64::new(re, im);
