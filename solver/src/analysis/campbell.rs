@@ -1322,9 +1322,8 @@ fn run_segment<'a>(
 /// never saw: its steps are then tracked again after the earlier segment's last, from the
 /// solutions it kept, as a single sweep would have tracked them. Either way the curves are
 /// those of one sweep through the list, to the rounding of solves warm-started from other
-/// speeds. (On the 340-DOF benchmark rotor three veerings
-/// from rest are still active at the joint, and its second half is tracked again in 4–6 ms;
-/// `whirl bench` gave 0.119–0.125 s for the sweep against 0.136–0.142 s with runs of speeds
+/// speeds. (On the 340-DOF benchmark rotor three veerings from rest are still active at the
+/// joint, and its second half is tracked again in 4–6 ms; `whirl bench` gave 0.119–0.125 s for the sweep against 0.136–0.142 s with runs of speeds
 /// solved by two threads and tracked in order by a third, whose steps' memory passed from
 /// thread to thread.)
 ///
@@ -1346,33 +1345,27 @@ fn split_sweep<'a>(
         .map(|_| std::sync::mpsc::sync_channel::<Step>(1))
         .map(|(tx, rx)| (Some(tx), Some(rx)))
         .collect();
-    let results: Vec<Result<Sweep, CampbellError>> = std::thread::scope(|scope| {
-        let mut handles = Vec::with_capacity(segments);
-        for t in 0..segments {
-            let part = &speeds[cuts[t]..=cuts[t + 1]];
-            let ship = t.checked_sub(1).and_then(|p| links[p].0.take());
-            let take = links.get_mut(t).and_then(|l| l.1.take());
-            let mut sw = Sweep::new(model, system, opts, mode_opts.clone());
-            if t > 0 {
-                sw.record = Some(Replay::default());
-            }
-            let done = &done;
-            let run = move || run_segment(sw, part, window, ship, take, control, done);
-            handles.push(if t > 0 {
-                Ok(scope.spawn(run))
-            } else {
-                Err(run)
-            });
+    let done = &done;
+    let mut runs = (0..segments).map(|t| {
+        let part = &speeds[cuts[t]..=cuts[t + 1]];
+        let ship = t.checked_sub(1).and_then(|p| links[p].0.take());
+        let take = links.get_mut(t).and_then(|l| l.1.take());
+        let mut sw = Sweep::new(model, system, opts, mode_opts.clone());
+        if t > 0 {
+            sw.record = Some(Replay::default());
         }
+        move || run_segment(sw, part, window, ship, take, control, done)
+    });
+    let first = runs.next().expect("a first segment");
+    let results: Vec<Result<Sweep, CampbellError>> = std::thread::scope(|scope| {
+        let later: Vec<_> = runs.map(|run| scope.spawn(run)).collect();
         // The first segment runs on this thread.
-        handles
-            .into_iter()
-            .map(|h| match h {
-                Ok(handle) => handle.join().unwrap_or_else(|_| {
+        std::iter::once(first())
+            .chain(later.into_iter().map(|h| {
+                h.join().unwrap_or_else(|_| {
                     Err(SolveError::Unsupported("a solver thread panicked".into()).into())
-                }),
-                Err(run) => run(),
-            })
+                })
+            }))
             .collect()
     });
     let mut parts = Vec::with_capacity(segments);
@@ -1507,15 +1500,7 @@ pub fn campbell(
             opts.threshold
         )));
     }
-    // One frequency scale for the whole sweep, so that state vectors compare across speeds.
-    let sm = system.at_speed(speeds[0]);
-    let scale = crate::eigen::sparse_frequency_scale(&sm.m, &sm.k);
-    let mode_opts = ModeOptions {
-        scale: Some(scale),
-        method: opts.method,
-        count: (opts.method == Method::Sparse).then_some(opts.modes + opts.margin),
-        ..ModeOptions::default()
-    };
+    let mode_opts = sweep_mode_options(system, speeds[0], opts);
     let threads = if opts.threads > 0 {
         opts.threads
     } else {
@@ -1545,6 +1530,18 @@ pub fn campbell(
     };
 
     Ok(finish(sw, opts))
+}
+
+/// The options of every solve of a sweep starting at `first` (rad/s): one frequency scale for
+/// the whole sweep, so that state vectors compare across speeds.
+fn sweep_mode_options(system: &System, first: f64, opts: &CampbellOptions) -> ModeOptions {
+    let sm = system.at_speed(first);
+    ModeOptions {
+        scale: Some(crate::eigen::sparse_frequency_scale(&sm.m, &sm.k)),
+        method: opts.method,
+        count: (opts.method == Method::Sparse).then_some(opts.modes + opts.margin),
+        ..ModeOptions::default()
+    }
 }
 
 /// The Campbell diagram of a tracked sweep: curves from the per-step assignments, those that
@@ -1748,13 +1745,7 @@ mod tests {
             ..Default::default()
         };
         let one = campbell(&model, &system, &speeds, &opts).unwrap();
-        let sm = system.at_speed(speeds[0]);
-        let mode_opts = ModeOptions {
-            scale: Some(crate::eigen::sparse_frequency_scale(&sm.m, &sm.k)),
-            method: Method::Sparse,
-            count: Some(opts.modes + opts.margin),
-            ..ModeOptions::default()
-        };
+        let mode_opts = sweep_mode_options(&system, speeds[0], &opts);
         let control = SweepControl::default();
         let events = |c: &Campbell| -> Vec<(usize, EventKind, Vec<usize>)> {
             c.events
