@@ -1732,18 +1732,29 @@ impl WhirlApp {
             ui.checkbox(&mut self.by_log_dec, "colour by log dec");
             if let Some(s) = &self.sweep {
                 ui.separator();
-                let crit: Vec<String> = s
+                // The first few 1X critical speeds; how many more there are (their markers
+                // tell their values on hover).
+                const SHOWN: usize = 6;
+                let all: Vec<f64> = s
                     .criticals
                     .iter()
                     .filter(|c| c.order == 1.0)
-                    .take(4)
-                    .map(|c| format!("{:.0}", self.unit.from_rad_s(c.speed)))
+                    .map(|c| self.unit.from_rad_s(c.speed))
                     .collect();
-                ui.label(format!(
-                    "1X critical: {} {}",
-                    crit.join(", "),
-                    unit_label(self.unit)
-                ));
+                let crit: Vec<String> = all.iter().take(SHOWN).map(|v| format!("{v:.0}")).collect();
+                let more = match all.len().saturating_sub(SHOWN) {
+                    0 => String::new(),
+                    n => format!(" and {n} more"),
+                };
+                ui.label(if all.is_empty() {
+                    "no 1X critical speed in range".to_owned()
+                } else {
+                    format!(
+                        "1X critical: {} {}{more}",
+                        crit.join(", "),
+                        unit_label(self.unit)
+                    )
+                });
             }
         });
         let Some(sweep) = self.sweep.clone() else {

@@ -256,21 +256,19 @@ pub fn campbell(
         );
         clip.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(60, 160, 80, 28));
     }
-    // Order lines ω = nΩ.
+    // Order lines ω = nΩ (their names once the markers have their places).
+    let mut labels = Labels::new(ax.rect.shrink(2.0));
+    let mut ink: Vec<Pos2> = Vec::new();
     for &n in &sweep.settings.orders {
         let (x0, x1) = ax.x;
         clip.line_segment(
             [ax.to_screen(x0, n * x0), ax.to_screen(x1, n * x1)],
             Stroke::new(1.2, Color32::from_gray(110)),
         );
-        let end = (ax.y.1 / n).min(x1);
-        clip.text(
-            ax.to_screen(end, n * end) + vec2(-4.0, 4.0),
-            Align2::RIGHT_TOP,
-            format!("{}X", fmt_tick(n)),
-            FontId::proportional(12.0),
-            Color32::from_gray(80),
-        );
+        ink.extend((0..=40).map(|k| {
+            let x = x0 + (x1 - x0) * k as f64 / 40.0;
+            ax.to_screen(x, n * x)
+        }));
     }
     // Curves, each segment in the colour of its end points' label.
     for cv in &sweep.campbell.curves {
@@ -289,21 +287,80 @@ pub fn campbell(
                 Stroke::new(2.0, color),
             );
         }
+        ink.extend(
+            cv.points
+                .iter()
+                .map(|pt| ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd))),
+        );
     }
     // Critical speeds (synchronous problem) on their order lines, and instability onsets.
-    for cs in &sweep.criticals {
-        let pt = ax.to_screen(u.from_rad_s(cs.speed), u.from_rad_s(cs.order * cs.speed));
-        if !ax.rect.expand(2.0).contains(pt) {
-            continue;
-        }
+    let markers: Vec<(usize, Pos2)> = sweep
+        .criticals
+        .iter()
+        .enumerate()
+        .map(|(i, cs)| {
+            let pt = ax.to_screen(u.from_rad_s(cs.speed), u.from_rad_s(cs.order * cs.speed));
+            (i, pt)
+        })
+        .filter(|(_, pt)| ax.rect.expand(2.0).contains(*pt))
+        .collect();
+    for &(_, pt) in &markers {
+        // A marker weighs more than a curve point where the legend looks for room.
+        ink.extend([pt; 4]);
+        // (Within the gap a label keeps from its own marker: touching rects count as overlap.)
+        labels.take(Rect::from_center_size(pt, vec2(11.0, 11.0)));
+    }
+    // Each order line's name below its end, or further back along it where a marker sits at
+    // the end.
+    for &n in &sweep.settings.orders {
+        let end = (ax.y.1 / n).min(ax.x.1);
+        let name = p.layout_no_wrap(
+            format!("{}X", fmt_tick(n)),
+            FontId::proportional(12.0),
+            Color32::from_gray(80),
+        );
+        let at = |t: f64| {
+            let x = end * (1.0 - t);
+            Align2::RIGHT_TOP.anchor_size(ax.to_screen(x, n * x) + vec2(-4.0, 4.0), name.size())
+        };
+        let r = (0..10)
+            .map(|k| at(0.03 * k as f64))
+            .find(|r| labels.free(*r))
+            .unwrap_or_else(|| at(0.0));
+        labels.take(r);
+        clip.galley(r.min, name, Color32::from_gray(80));
+    }
+    let legend_at = legend(ui, ax.rect, style.by_log_dec, &ink, &labels.taken);
+    labels.take(legend_at);
+    for &(i, pt) in &markers {
+        let cs = &sweep.criticals[i];
         clip.circle_stroke(pt, 5.0, Stroke::new(1.5, Color32::BLACK));
-        clip.text(
-            pt + vec2(6.0, -6.0),
-            Align2::LEFT_BOTTOM,
+        let text = p.layout_no_wrap(
             format!("{:.0} {}", u.from_rad_s(cs.speed), unit_label(u)),
             FontId::proportional(11.0),
             Color32::BLACK,
         );
+        // Beside the marker, else a row or two further off with a leader line; a label with
+        // no room left is shown on hover only.
+        if let Some((r, off)) = labels.place_near(pt, text.size()) {
+            if off {
+                let corner = pos2(
+                    if r.center().x > pt.x {
+                        r.left()
+                    } else {
+                        r.right()
+                    },
+                    if r.center().y < pt.y {
+                        r.bottom()
+                    } else {
+                        r.top()
+                    },
+                );
+                let from = pt + (corner - pt).normalized() * 6.0;
+                clip.line_segment([from, corner], Stroke::new(0.8, Color32::from_gray(90)));
+            }
+            clip.galley(r.min, text, Color32::BLACK);
+        }
     }
     for o in &sweep.onsets {
         let Some(cv) = sweep.campbell.curves.get(o.curve) else {
@@ -328,9 +385,9 @@ pub fn campbell(
         let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
         clip.circle_stroke(s, 7.0, Stroke::new(2.5, Color32::from_rgb(20, 20, 20)));
     }
-    legend(ui, ax.rect, style.by_log_dec);
 
-    // Hover: the nearest point within 10 px.
+    // Hover: a critical-speed marker within 8 px tells its value; else the nearest curve point
+    // within 10 px (a click selects that point either way).
     let mut picked = None;
     if let Some(h) = response.hover_pos() {
         let mut best = (100.0f32, None);
@@ -343,24 +400,107 @@ pub fn campbell(
                 }
             }
         }
+        let marker = markers
+            .iter()
+            .map(|&(i, pt)| (pt.distance_sq(h), i))
+            .filter(|(d, _)| *d <= 64.0)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
         if let (_, Some((c, i))) = best {
             let pt = &sweep.campbell.curves[c].points[i];
             let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
             p.circle_filled(s, 4.0, Color32::BLACK);
-            let fu = freq_label(u);
-            response.clone().on_hover_text_at_pointer(format!(
-                "curve {c} · {}\nspeed {:.1} {}\nfrequency {:.2} {fu}\nζ = {:.4}, log dec = {:.4}",
-                pt.whirl,
-                u.from_rad_s(pt.speed),
-                unit_label(u),
-                u.from_rad_s(pt.wd),
-                pt.zeta,
-                pt.log_dec
-            ));
             picked = Some((c, i));
+        }
+        let tip = match (marker, picked) {
+            (Some((_, i)), _) => Some(critical_tooltip(&sweep.criticals[i], u)),
+            (None, Some((c, i))) => {
+                let pt = &sweep.campbell.curves[c].points[i];
+                Some(format!(
+                    "curve {c} · {}\nspeed {:.1} {}\nfrequency {:.2} {}\nζ = {:.4}, log dec = {:.4}",
+                    pt.whirl,
+                    u.from_rad_s(pt.speed),
+                    unit_label(u),
+                    u.from_rad_s(pt.wd),
+                    freq_label(u),
+                    pt.zeta,
+                    pt.log_dec
+                ))
+            }
+            (None, None) => None,
+        };
+        if let Some(tip) = tip {
+            response.clone().on_hover_text_at_pointer(tip);
         }
     }
     (rect, if response.clicked() { picked } else { None })
+}
+
+/// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
+pub fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
+    let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
+    let others: Vec<String> = units
+        .iter()
+        .filter(|&&v| v != u)
+        .map(|&v| format!("{:.4} {}", v.from_rad_s(cs.speed), unit_label(v)))
+        .collect();
+    format!(
+        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {:.4}",
+        fmt_tick(cs.order),
+        cs.whirl,
+        u.from_rad_s(cs.speed),
+        unit_label(u),
+        others.join(", "),
+        cs.zeta
+    )
+}
+
+/// Room for labels on a plot: each label takes the first of its candidate places that lies
+/// inside the plot and clears everything taken before it (other labels, markers, the legend).
+struct Labels {
+    area: Rect,
+    taken: Vec<Rect>,
+}
+
+impl Labels {
+    fn new(area: Rect) -> Self {
+        Self {
+            area,
+            taken: Vec::new(),
+        }
+    }
+
+    /// Marks `r` as taken, whether or not it is free.
+    fn take(&mut self, r: Rect) {
+        self.taken.push(r);
+    }
+
+    fn free(&self, r: Rect) -> bool {
+        self.area.contains_rect(r) && !self.taken.iter().any(|t| t.intersects(r))
+    }
+
+    /// A place for a label of `size` next to a marker at `pt`: above right, above left, below
+    /// right or below left of it, else one or two rows further up or down. Returns the place
+    /// taken and whether it lies off the marker (and so needs a leader line); None when no
+    /// place is free.
+    fn place_near(&mut self, pt: Pos2, size: egui::Vec2) -> Option<(Rect, bool)> {
+        let gap = 6.0;
+        let row = size.y + 2.0;
+        let sides = [gap, -gap - size.x];
+        for k in 0..3 {
+            let lift = k as f32 * row;
+            for (dy, side) in [(-gap - size.y - lift, 0), (-gap - size.y - lift, 1)]
+                .into_iter()
+                .chain([(gap + lift, 0), (gap + lift, 1)])
+            {
+                let r = Rect::from_min_size(pt + vec2(sides[side], dy), size);
+                if self.free(r) {
+                    self.taken.push(r);
+                    return Some((r, k > 0));
+                }
+            }
+        }
+        None
+    }
 }
 
 fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {
@@ -373,7 +513,10 @@ fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {
     cv.points.first().map_or(0.0, |p| p.wd)
 }
 
-fn legend(ui: &Ui, plot: Rect, by_log_dec: bool) {
+/// Draws the curve legend in the corner of `plot` that covers the fewest `ink` points (curve
+/// points, order lines, markers) and none of the `keep` rects (labels) where it can, top left
+/// on a tie; returns the rect it took.
+fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) -> Rect {
     let p = ui.painter();
     let items: Vec<(&str, Color32)> = if by_log_dec {
         vec![
@@ -389,13 +532,25 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool) {
             ("axial/torsional", whirl_color(Whirl::Ax)),
         ]
     };
-    let mut y = plot.top() + 8.0;
-    let x = plot.left() + 8.0;
-    let bg = Rect::from_min_size(
-        pos2(x - 4.0, y - 4.0),
-        vec2(120.0, 16.0 * items.len() as f32 + 6.0),
-    );
+    let size = vec2(120.0, 16.0 * items.len() as f32 + 6.0);
+    let inner = plot.shrink(4.0);
+    let bg = [
+        Align2::LEFT_TOP,
+        Align2::RIGHT_TOP,
+        Align2::RIGHT_BOTTOM,
+        Align2::LEFT_BOTTOM,
+    ]
+    .into_iter()
+    .map(|corner| corner.align_size_within_rect(size, inner))
+    .min_by_key(|r| {
+        let cover = r.expand(4.0);
+        let hidden = keep.iter().filter(|k| k.intersects(cover)).count();
+        1000 * hidden + ink.iter().filter(|&&q| cover.contains(q)).count()
+    })
+    .expect("four corners");
     p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 220));
+    let x = bg.left() + 4.0;
+    let mut y = bg.top() + 4.0;
     for (name, c) in items {
         p.line_segment(
             [pos2(x, y + 6.0), pos2(x + 18.0, y + 6.0)],
@@ -410,6 +565,7 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool) {
         );
         y += 16.0;
     }
+    bg
 }
 
 /// The stability diagram: log dec of every curve against speed, with the zero line.
@@ -1308,5 +1464,81 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
                 q.3 * scale
             ));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Labels placed around a tight cluster of markers (two critical speeds almost at one
+    /// point, others a few pixels apart, one at the plot's edge) never overlap each other, a
+    /// marker or the plot's edge; a marker with room around it has its label beside it, above
+    /// and to the right.
+    #[test]
+    fn critical_labels_never_overlap() {
+        let area = Rect::from_min_max(pos2(0.0, 0.0), pos2(400.0, 300.0));
+        let mut labels = Labels::new(area);
+        let markers = [
+            pos2(100.0, 200.0),
+            pos2(101.0, 200.5),
+            pos2(108.0, 195.0),
+            pos2(115.0, 190.0),
+            pos2(122.0, 184.0),
+            pos2(395.0, 5.0),
+            pos2(250.0, 150.0),
+        ];
+        let marker_rects: Vec<Rect> = markers
+            .iter()
+            .map(|&m| Rect::from_center_size(m, vec2(11.0, 11.0)))
+            .collect();
+        for &r in &marker_rects {
+            labels.take(r);
+        }
+        let size = vec2(48.0, 13.0);
+        let placed: Vec<Option<(Rect, bool)>> = markers
+            .iter()
+            .map(|&m| labels.place_near(m, size))
+            .collect();
+        let (alone, off) = placed[6].expect("room beside the lone marker");
+        assert!(!off, "the lone marker's label sits beside it");
+        assert_eq!(alone.left_bottom(), markers[6] + vec2(6.0, -6.0));
+        let rects: Vec<Rect> = placed.iter().flatten().map(|p| p.0).collect();
+        assert!(rects.len() >= 5, "only {} of 7 labels placed", rects.len());
+        for (i, a) in rects.iter().enumerate() {
+            assert!(area.contains_rect(*a), "label {i} leaves the plot: {a:?}");
+            for b in &rects[i + 1..] {
+                assert!(!a.intersects(*b), "labels overlap: {a:?} and {b:?}");
+            }
+            for m in &marker_rects {
+                assert!(!a.intersects(*m), "label {a:?} covers a marker {m:?}");
+            }
+        }
+    }
+
+    /// The legend goes to the corner with the fewest curve points, and keeps off labels and
+    /// markers even where that costs it more curve points.
+    #[test]
+    fn the_legend_takes_the_emptiest_corner() {
+        let ctx = egui::Context::default();
+        let plot = Rect::from_min_max(pos2(50.0, 30.0), pos2(650.0, 430.0));
+        let mut got = Vec::new();
+        let _ = ctx.run_ui(egui::RawInput::default(), |ui| {
+            // Ink along the top and the right edge: the legend goes to the bottom left.
+            let top: Vec<Pos2> = (0..60)
+                .map(|k| pos2(55.0 + 10.0 * k as f32, 45.0))
+                .chain((0..10).map(|k| pos2(640.0, 40.0 + 40.0 * k as f32)))
+                .collect();
+            got.push(legend(ui, plot, false, &top, &[]));
+            // A label in the bottom left as well: the bottom right is free.
+            let label = Rect::from_min_size(pos2(60.0, 400.0), vec2(40.0, 12.0));
+            got.push(legend(ui, plot, false, &top, &[label]));
+            // Nothing anywhere: top left.
+            got.push(legend(ui, plot, false, &[], &[]));
+        });
+        let inner = plot.shrink(4.0);
+        assert_eq!(got[0].left_bottom(), inner.left_bottom(), "{:?}", got[0]);
+        assert_eq!(got[1].right_bottom(), inner.right_bottom(), "{:?}", got[1]);
+        assert_eq!(got[2].left_top(), inner.left_top(), "{:?}", got[2]);
     }
 }

@@ -5,11 +5,15 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use egui::{Key, Modifiers, PointerButton, Pos2};
-use egui_kittest::{Harness, kittest::Queryable};
+use egui_kittest::{
+    Harness,
+    kittest::{NodeT, Queryable},
+};
 use whirl::app::{View, WhirlApp};
 use whirl::offscreen::{Offscreen, render_state};
-use whirl::plots::campbell_axes;
+use whirl::plots::{Axes, campbell_axes};
 use whirl::scene::palette;
+use whirl::worker::Sweep;
 use whirl_solver::model::document::Coef;
 use whirl_solver::units::SpeedUnit;
 
@@ -100,24 +104,25 @@ fn editing_a_bearing_moves_the_campbell_and_undo_restores_it() {
     );
 }
 
-#[test]
-fn clicking_a_campbell_point_selects_that_mode() {
+/// The app on its default model, solved and still, with its Campbell axes (in rpm) and sweep.
+fn still_and_solved() -> (Harness<'static, WhirlApp>, Axes, Arc<Sweep>) {
     let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
     app.anim.playing = false;
     let mut h = harness(app);
     settle(&mut h);
-    let (rect, sweep) = {
-        let a = h.state();
-        (
-            a.campbell_rect.expect("drawn"),
-            a.sweep.clone().expect("solved"),
-        )
-    };
+    let a = h.state();
+    let sweep = a.sweep.clone().expect("solved");
+    let ax = campbell_axes(a.campbell_rect.expect("drawn"), &sweep, SpeedUnit::Rpm);
+    (h, ax, sweep)
+}
+
+#[test]
+fn clicking_a_campbell_point_selects_that_mode() {
+    let (mut h, ax, sweep) = still_and_solved();
     // The fourth curve (a higher mode) at 70 % of the sweep.
     let curve = &sweep.campbell.curves[3];
     let i = curve.points.len() * 7 / 10;
     let pt = curve.points[i].clone();
-    let ax = campbell_axes(rect, &sweep, SpeedUnit::Rpm);
     let at = ax.to_screen(
         SpeedUnit::Rpm.from_rad_s(pt.speed),
         SpeedUnit::Rpm.from_rad_s(pt.wd),
@@ -136,6 +141,37 @@ fn clicking_a_campbell_point_selects_that_mode() {
         pt.wd
     );
     assert_eq!(m.whirl, pt.whirl);
+}
+
+#[test]
+fn hovering_a_critical_speed_marker_tells_its_value() {
+    let (mut h, ax, sweep) = still_and_solved();
+    // The last 1X critical speed inside the plot (hovered on its marker's centre, which no
+    // other marker's is nearer).
+    let cs = sweep
+        .criticals
+        .iter()
+        .rev()
+        .filter(|c| c.order == 1.0)
+        .find(|c| {
+            let rpm = SpeedUnit::Rpm.from_rad_s(c.speed);
+            ax.rect.shrink(4.0).contains(ax.to_screen(rpm, rpm))
+        })
+        .expect("a 1X critical speed inside the plot")
+        .clone();
+    let rpm = SpeedUnit::Rpm.from_rad_s(cs.speed);
+    h.hover_at(ax.to_screen(rpm, rpm));
+    h.run_steps(60);
+    let want = format!("{rpm:.2} rpm");
+    let text = h
+        .query_all_by_label_contains("X critical speed ·")
+        .find_map(|n| n.accesskit_node().label())
+        .unwrap_or_else(|| panic!("no tooltip naming the critical speed at {rpm:.2} rpm"));
+    assert!(
+        text.contains(&want) && text.contains(cs.whirl.as_str()),
+        "tooltip {text:?} should give {want} and {}",
+        cs.whirl
+    );
 }
 
 fn click(h: &mut Harness<'_, WhirlApp>, pos: Pos2) {
