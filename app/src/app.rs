@@ -218,6 +218,8 @@ pub struct WhirlApp {
     pub scene_rect: Option<egui::Rect>,
     /// Where the Campbell diagram was last drawn.
     pub campbell_rect: Option<egui::Rect>,
+    /// Where the stability diagram was last drawn.
+    pub stability_rect: Option<egui::Rect>,
     /// Where the Bode plot was last drawn.
     pub response_rect: Option<egui::Rect>,
     confirm_discard: Option<PathBuf>,
@@ -288,6 +290,7 @@ impl WhirlApp {
             status: String::new(),
             scene_rect: None,
             campbell_rect: None,
+            stability_rect: None,
             response_rect: None,
             confirm_discard: None,
             confirm_close: false,
@@ -1777,7 +1780,14 @@ impl WhirlApp {
     /// Log dec against speed.
     pub fn view_stability(&mut self, ui: &mut Ui) {
         match self.sweep.clone() {
-            Some(s) => plots::stability(ui, &s, self.unit),
+            Some(s) => {
+                let selected = self.selection.map(|s| (s.curve, s.point));
+                let (rect, clicked) = plots::stability(ui, &s, self.unit, selected);
+                self.stability_rect = Some(rect);
+                if let Some((c, i)) = clicked {
+                    self.select(c, i);
+                }
+            }
             None => {
                 ui.label("Solving…");
             }

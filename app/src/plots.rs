@@ -3,7 +3,7 @@
 
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, pos2, vec2};
 use whirl_solver::analysis::response::{Harmonic, Response};
-use whirl_solver::analysis::{EventKind, Whirl};
+use whirl_solver::analysis::{CurvePoint, EventKind, Whirl};
 use whirl_solver::units::SpeedUnit;
 
 use crate::scene::palette;
@@ -367,17 +367,7 @@ pub fn campbell(
             continue;
         };
         let wd = interpolate_wd(cv, o.speed);
-        let pt = ax.to_screen(u.from_rad_s(o.speed), u.from_rad_s(wd));
-        let tri = vec![
-            pt + vec2(0.0, -7.0),
-            pt + vec2(6.0, 5.0),
-            pt + vec2(-6.0, 5.0),
-        ];
-        clip.add(Shape::convex_polygon(
-            tri,
-            Color32::from_rgb(220, 30, 30),
-            Stroke::NONE,
-        ));
+        onset_marker(&clip, ax.to_screen(u.from_rad_s(o.speed), u.from_rad_s(wd)));
     }
     if let Some((c, i)) = style.selected
         && let Some(pt) = sweep.campbell.curves.get(c).and_then(|cv| cv.points.get(i))
@@ -390,42 +380,20 @@ pub fn campbell(
     // within 10 px (a click selects that point either way).
     let mut picked = None;
     if let Some(h) = response.hover_pos() {
-        let mut best = (100.0f32, None);
-        for cv in &sweep.campbell.curves {
-            for (i, pt) in cv.points.iter().enumerate() {
-                let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
-                let d = s.distance_sq(h);
-                if d < best.0 {
-                    best = (d, Some((cv.id, i)));
-                }
-            }
-        }
+        let at = |pt: &CurvePoint| ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
+        let best = nearest_point(sweep, h, at);
         let marker = markers
             .iter()
             .map(|&(i, pt)| (pt.distance_sq(h), i))
             .filter(|(d, _)| *d <= 64.0)
             .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let (_, Some((c, i))) = best {
-            let pt = &sweep.campbell.curves[c].points[i];
-            let s = ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd));
-            p.circle_filled(s, 4.0, Color32::BLACK);
+        if let Some((c, i)) = best {
+            p.circle_filled(at(&sweep.campbell.curves[c].points[i]), 4.0, Color32::BLACK);
             picked = Some((c, i));
         }
         let tip = match (marker, picked) {
             (Some((_, i)), _) => Some(critical_tooltip(&sweep.criticals[i], u)),
-            (None, Some((c, i))) => {
-                let pt = &sweep.campbell.curves[c].points[i];
-                Some(format!(
-                    "curve {c} · {}\nspeed {:.1} {}\nfrequency {:.2} {}\nζ = {:.4}, log dec = {:.4}",
-                    pt.whirl,
-                    u.from_rad_s(pt.speed),
-                    unit_label(u),
-                    u.from_rad_s(pt.wd),
-                    freq_label(u),
-                    pt.zeta,
-                    pt.log_dec
-                ))
-            }
+            (None, Some((c, i))) => Some(point_tooltip(c, &sweep.campbell.curves[c].points[i], u)),
             (None, None) => None,
         };
         if let Some(tip) = tip {
@@ -433,6 +401,53 @@ pub fn campbell(
         }
     }
     (rect, if response.clicked() { picked } else { None })
+}
+
+/// The curve point drawn nearest `h` (within 10 px) where `at` puts each point on screen:
+/// (curve id, point index).
+fn nearest_point(
+    sweep: &Sweep,
+    h: Pos2,
+    at: impl Fn(&CurvePoint) -> Pos2,
+) -> Option<(usize, usize)> {
+    let mut best = (100.0f32, None);
+    for cv in &sweep.campbell.curves {
+        for (i, pt) in cv.points.iter().enumerate() {
+            let d = at(pt).distance_sq(h);
+            if d < best.0 {
+                best = (d, Some((cv.id, i)));
+            }
+        }
+    }
+    best.1
+}
+
+/// What hovering a curve point says: its curve and whirl, speed, frequency and damping.
+fn point_tooltip(curve: usize, pt: &CurvePoint, u: SpeedUnit) -> String {
+    format!(
+        "curve {curve} · {}\nspeed {:.1} {}\nfrequency {:.2} {}\nζ = {:.4}, log dec = {:.4}",
+        pt.whirl,
+        u.from_rad_s(pt.speed),
+        unit_label(u),
+        u.from_rad_s(pt.wd),
+        freq_label(u),
+        pt.zeta,
+        pt.log_dec
+    )
+}
+
+/// The red triangle of an instability onset at `pt`.
+fn onset_marker(p: &egui::Painter, pt: Pos2) {
+    let tri = vec![
+        pt + vec2(0.0, -7.0),
+        pt + vec2(6.0, 5.0),
+        pt + vec2(-6.0, 5.0),
+    ];
+    p.add(Shape::convex_polygon(
+        tri,
+        Color32::from_rgb(220, 30, 30),
+        Stroke::NONE,
+    ));
 }
 
 /// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
@@ -568,9 +583,9 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) ->
     bg
 }
 
-/// The stability diagram: log dec of every curve against speed, with the zero line.
-pub fn stability(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
-    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+/// The stability axes for a sweep drawn in `rect`: speed against log dec, zero included (public
+/// so that tests can find where a point lands).
+pub fn stability_axes(rect: Rect, sweep: &Sweep, unit: SpeedUnit) -> Axes {
     let c = &sweep.campbell;
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
     for cv in &c.curves {
@@ -584,11 +599,25 @@ pub fn stability(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
     let pad = 0.08 * (hi - lo).max(0.01);
     let x1 = c.speeds.last().copied().unwrap_or(1.0);
     let x0 = c.speeds.first().copied().unwrap_or(0.0).min(x1 - 1e-9);
-    let ax = Axes {
+    Axes {
         rect: plot_area(rect),
         x: (unit.from_rad_s(x0), unit.from_rad_s(x1)),
         y: (lo - pad, hi + pad),
-    };
+    }
+}
+
+/// The stability diagram: log dec of every curve against speed, with the zero line, the
+/// instability onsets and a legend; the `selected` (curve, point) stands out. Returns the rect
+/// it took and the point clicked, as (curve, point index).
+pub fn stability(
+    ui: &mut Ui,
+    sweep: &Sweep,
+    unit: SpeedUnit,
+    selected: Option<(usize, usize)>,
+) -> (Rect, Option<(usize, usize)>) {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::click());
+    let c = &sweep.campbell;
+    let ax = stability_axes(rect, sweep, unit);
     ax.frame(
         ui,
         "Stability",
@@ -600,24 +629,73 @@ pub fn stability(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         [ax.to_screen(ax.x.0, 0.0), ax.to_screen(ax.x.1, 0.0)],
         Stroke::new(1.5, Color32::from_rgb(200, 40, 40)),
     );
+    let at = |pt: &CurvePoint| ax.to_screen(unit.from_rad_s(pt.speed), pt.log_dec);
+    let mut ink = Vec::new();
     for cv in &c.curves {
+        // The selected mode's curve stands out.
+        let width = if selected.is_some_and(|s| s.0 == cv.id) {
+            3.2
+        } else {
+            1.8
+        };
         for w in cv.points.windows(2) {
             p.line_segment(
-                [
-                    ax.to_screen(unit.from_rad_s(w[0].speed), w[0].log_dec),
-                    ax.to_screen(unit.from_rad_s(w[1].speed), w[1].log_dec),
-                ],
-                Stroke::new(1.8, whirl_color(w[1].whirl)),
+                [at(&w[0]), at(&w[1])],
+                Stroke::new(width, whirl_color(w[1].whirl)),
             );
         }
+        ink.extend(cv.points.iter().map(at));
     }
+    // Instability onsets on the zero line, with their speeds.
+    let mut labels = Labels::new(ax.rect.shrink(2.0));
+    let onsets: Vec<(Pos2, f64)> = sweep
+        .onsets
+        .iter()
+        .map(|o| (ax.to_screen(unit.from_rad_s(o.speed), 0.0), o.speed))
+        .filter(|(pt, _)| ax.rect.expand(2.0).contains(*pt))
+        .collect();
+    for &(pt, _) in &onsets {
+        ink.extend([pt; 4]);
+        labels.take(Rect::from_center_size(pt, vec2(11.0, 11.0)));
+    }
+    labels.take(legend(ui, ax.rect, false, &ink, &labels.taken));
+    for &(pt, speed) in &onsets {
+        onset_marker(&p, pt);
+        let text = p.layout_no_wrap(
+            format!("onset {:.0} {}", unit.from_rad_s(speed), unit_label(unit)),
+            FontId::proportional(11.0),
+            Color32::from_rgb(170, 20, 20),
+        );
+        if let Some((r, _)) = labels.place_near(pt, text.size()) {
+            p.galley(r.min, text, Color32::from_rgb(170, 20, 20));
+        }
+    }
+    if let Some((cid, i)) = selected
+        && let Some(pt) = c.curves.get(cid).and_then(|cv| cv.points.get(i))
+    {
+        p.circle_stroke(at(pt), 7.0, Stroke::new(2.5, Color32::from_rgb(20, 20, 20)));
+    }
+    // Hover: the nearest curve point within 10 px (a click selects it), else where the
+    // pointer is.
+    let mut picked = None;
     if let Some(h) = response.hover_pos()
         && ax.rect.contains(h)
     {
-        let (x, y) = ax.from_screen(h);
-        response
-            .on_hover_text_at_pointer(format!("speed {x:.1} {}, log dec {y:.4}", unit_label(unit)));
+        picked = nearest_point(sweep, h, at);
+        let tip = match picked {
+            Some((cid, i)) => {
+                let pt = &c.curves[cid].points[i];
+                p.circle_filled(at(pt), 4.0, Color32::BLACK);
+                point_tooltip(cid, pt, unit)
+            }
+            None => {
+                let (x, y) = ax.from_screen(h);
+                format!("speed {x:.1} {}, log dec {y:.4}", unit_label(unit))
+            }
+        };
+        response.clone().on_hover_text_at_pointer(tip);
     }
+    (rect, if response.clicked() { picked } else { None })
 }
 
 /// A perceptual-ish heat colour for N in [0, 1].
@@ -1523,7 +1601,7 @@ mod tests {
         let ctx = egui::Context::default();
         let plot = Rect::from_min_max(pos2(50.0, 30.0), pos2(650.0, 430.0));
         let mut got = Vec::new();
-        let _ = ctx.run_ui(egui::RawInput::default(), |ui| {
+        let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
             // Ink along the top and the right edge: the legend goes to the bottom left.
             let top: Vec<Pos2> = (0..60)
                 .map(|k| pos2(55.0 + 10.0 * k as f32, 45.0))
@@ -1536,6 +1614,8 @@ mod tests {
             // Nothing anywhere: top left.
             got.push(legend(ui, plot, false, &[], &[]));
         });
+        // (The font atlas this first pass made is not for any renderer.)
+        out.textures_delta.clear();
         let inner = plot.shrink(4.0);
         assert_eq!(got[0].left_bottom(), inner.left_bottom(), "{:?}", got[0]);
         assert_eq!(got[1].right_bottom(), inner.right_bottom(), "{:?}", got[1]);

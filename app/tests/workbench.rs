@@ -11,7 +11,7 @@ use egui_kittest::{
 };
 use whirl::app::{View, WhirlApp};
 use whirl::offscreen::{Offscreen, render_state};
-use whirl::plots::{Axes, campbell_axes};
+use whirl::plots::{Axes, campbell_axes, stability_axes};
 use whirl::scene::palette;
 use whirl::worker::Sweep;
 use whirl_solver::model::document::Coef;
@@ -141,6 +141,101 @@ fn clicking_a_campbell_point_selects_that_mode() {
         pt.wd
     );
     assert_eq!(m.whirl, pt.whirl);
+}
+
+/// The app on one of the shipped models, solved and still.
+fn solved_model(file: &str) -> WhirlApp {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/models")
+        .join(file);
+    let text = std::fs::read_to_string(&path).expect("the model exists");
+    let doc = whirl_solver::model::parse_document(&text, file).expect("parses");
+    let mut app = WhirlApp::new(doc, Some(path), Arc::new(|| {}));
+    app.anim.playing = false;
+    app.resolve();
+    app.wait_for_solver(SOLVE);
+    app
+}
+
+#[test]
+fn clicking_a_stability_point_selects_that_mode() {
+    let mut h = harness(solved_model("friswell_5_9_5.toml"));
+    settle(&mut h);
+    let (rect, sweep) = {
+        let a = h.state();
+        let rect = a.stability_rect.expect("the stability view is on screen");
+        (rect, a.sweep.clone().expect("solved"))
+    };
+    let ax = stability_axes(rect, &sweep, SpeedUnit::Rpm);
+    let at = |p: &whirl_solver::analysis::CurvePoint| {
+        ax.to_screen(SpeedUnit::Rpm.from_rad_s(p.speed), p.log_dec)
+    };
+    // A point of a higher curve that no other curve passes within 12 px of.
+    let (curve, i) = sweep
+        .campbell
+        .curves
+        .iter()
+        .skip(1)
+        .flat_map(|cv| (0..cv.points.len()).map(move |i| (cv, i)))
+        .find(|(cv, i)| {
+            let here = at(&cv.points[*i]);
+            ax.rect.shrink(12.0).contains(here)
+                && sweep
+                    .campbell
+                    .curves
+                    .iter()
+                    .filter(|o| o.id != cv.id)
+                    .all(|o| o.points.iter().all(|q| at(q).distance(here) > 12.0))
+        })
+        .expect("a point clear of the other curves");
+    let pt = curve.points[i].clone();
+    click(&mut h, at(&pt));
+    settle(&mut h);
+    let app = h.state();
+    let sel = app.selection.expect("a selection");
+    assert_eq!((sel.curve, sel.point), (curve.id, i));
+    let m = app.current_mode().expect("a mode");
+    assert!(
+        (m.wd - pt.wd).abs() <= 1e-6 * pt.wd && (m.log_dec - pt.log_dec).abs() <= 1e-6,
+        "the selected mode (ω_d {}, log dec {}) must be the clicked point ({}, {})",
+        m.wd,
+        m.log_dec,
+        pt.wd,
+        pt.log_dec
+    );
+}
+
+#[test]
+fn the_stability_view_marks_the_instability_onset_on_the_zero_line() {
+    let mut app = solved_model("jeffcott_internal_damping.toml");
+    let img = rendered(&mut app, View::Stability, [900, 600]);
+    let sweep = app.sweep.clone().expect("solved");
+    let onset = sweep
+        .onsets
+        .first()
+        .expect("internal damping drives a mode unstable within the sweep");
+    let ax = stability_axes(app.stability_rect.expect("drawn"), &sweep, app.unit);
+    let red = |p: Pos2| {
+        let c = img.get_pixel(p.x.round() as u32, p.y.round() as u32).0;
+        c[0] > 170 && c[1] < 90 && c[2] < 90
+    };
+    // The triangle stands on its point from 7 px above to 5 px below; the zero line it sits
+    // on is 1.5 px thick.
+    let at = ax.to_screen(app.unit.from_rad_s(onset.speed), 0.0);
+    let up = egui::vec2(0.0, 4.0);
+    assert!(
+        red(at - up) && red(at + up),
+        "no onset marker at {at:?} ({} rad/s)",
+        onset.speed
+    );
+    // A fifth of the plot away, only the zero line is red.
+    let dx = egui::vec2(0.2 * ax.rect.width(), 0.0);
+    let away = if at.x - ax.rect.left() > dx.x {
+        at - dx
+    } else {
+        at + dx
+    };
+    assert!(red(away) && !red(away - up) && !red(away + up));
 }
 
 #[test]
