@@ -822,26 +822,11 @@ pub fn nc2o(ui: &mut Ui, sweep: &Sweep, k: usize, unit: SpeedUnit) {
         pos2(grid.right() + 20.0, grid.top()),
         vec2(14.0, grid.height().max(40.0)),
     );
-    for s in 0..32 {
-        let t0 = s as f32 / 32.0;
-        let r = Rect::from_min_max(
-            pos2(bar.left(), bar.bottom() - (t0 + 1.0 / 32.0) * bar.height()),
-            pos2(bar.right(), bar.bottom() - t0 * bar.height()),
-        );
-        p.rect_filled(r, 0.0, heat(t0 as f64 + 0.5 / 32.0));
-    }
-    p.text(
-        bar.right_top() + vec2(4.0, 0.0),
-        Align2::LEFT_TOP,
-        "1",
-        font.clone(),
-        text,
-    );
-    p.text(
-        bar.right_bottom() + vec2(4.0, 0.0),
-        Align2::LEFT_BOTTOM,
-        "0",
-        font.clone(),
+    colour_bar(
+        &p,
+        bar,
+        &[(1.0, "1".into()), (0.0, "0".into())],
+        &font,
         text,
     );
     p.text(
@@ -859,6 +844,35 @@ pub fn nc2o(ui: &mut Ui, sweep: &Sweep, k: usize, unit: SpeedUnit) {
         if let Some(v) = step.matrix.get(i).and_then(|r| r.get(j)) {
             response.on_hover_text_at_pointer(format!("N[{i}][{j}] = {v:.4}"));
         }
+    }
+}
+
+/// A vertical colour bar of [`heat`] over `bar` (0 at the bottom, 1 at the top), with each
+/// tick (a position in [0, 1] and its label) written right of the bar.
+fn colour_bar(p: &egui::Painter, bar: Rect, ticks: &[(f32, String)], font: &FontId, text: Color32) {
+    for s in 0..32 {
+        let t0 = s as f32 / 32.0;
+        let r = Rect::from_min_max(
+            pos2(bar.left(), bar.bottom() - (t0 + 1.0 / 32.0) * bar.height()),
+            pos2(bar.right(), bar.bottom() - t0 * bar.height()),
+        );
+        p.rect_filled(r, 0.0, heat(t0 as f64 + 0.5 / 32.0));
+    }
+    for (t, label) in ticks {
+        let align = if *t >= 1.0 {
+            Align2::LEFT_TOP
+        } else if *t <= 0.0 {
+            Align2::LEFT_BOTTOM
+        } else {
+            Align2::LEFT_CENTER
+        };
+        p.text(
+            pos2(bar.right() + 4.0, bar.bottom() - t * bar.height()),
+            align,
+            label,
+            font.clone(),
+            text,
+        );
     }
 }
 
@@ -1248,15 +1262,48 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             p.rect_filled(r, 0.0, heat((a / amax).sqrt()));
         }
     }
+    let order = Color32::from_rgb(230, 120, 0);
     for n in [1.0, 2.0] {
         p.line_segment(
             [
                 ax.to_screen(ax.x.0, n * ax.x.0),
                 ax.to_screen(ax.x.1, n * ax.x.1),
             ],
-            Stroke::new(1.0, Color32::from_rgb(230, 120, 0)),
+            Stroke::new(1.0, order),
+        );
+        let end = (ax.y.1 / n).min(ax.x.1);
+        p.text(
+            ax.to_screen(end, n * end) + vec2(-4.0, 4.0),
+            Align2::RIGHT_TOP,
+            format!("{}X", fmt_tick(n)),
+            FontId::proportional(12.0),
+            order,
         );
     }
+    // The amplitude scale (the colours follow its square root), top left: high frequencies at
+    // low speeds, above the order lines.
+    let font = FontId::proportional(11.0);
+    let bar = Rect::from_min_size(
+        pos2(ax.rect.left() + 12.0, ax.rect.top() + 22.0),
+        vec2(12.0, (0.4 * ax.rect.height()).clamp(30.0, 140.0)),
+    );
+    p.rect_filled(
+        Rect::from_min_max(bar.min - vec2(6.0, 18.0), bar.max + vec2(62.0, 6.0)),
+        3.0,
+        Color32::from_rgba_unmultiplied(255, 255, 255, 220),
+    );
+    p.text(
+        bar.left_top() - vec2(0.0, 4.0),
+        Align2::LEFT_BOTTOM,
+        "µm",
+        font.clone(),
+        Color32::from_gray(40),
+    );
+    let ticks: Vec<(f32, String)> = [1.0f32, 0.5, 0.0]
+        .iter()
+        .map(|&t| (t, fmt_tick(amax * 1e6 * (t * t) as f64)))
+        .collect();
+    colour_bar(&p, bar, &ticks, &font, Color32::from_gray(40));
     if let Some(h) = response.hover_pos()
         && ax.rect.contains(h)
     {
