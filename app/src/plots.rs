@@ -342,7 +342,7 @@ pub fn campbell(
         );
         // Beside the marker, else a row or two further off with a leader line; a label with
         // no room left is shown on hover only.
-        if let Some((r, off)) = labels.place_near(pt, text.size()) {
+        if let Some((r, off)) = labels.place_near(pt, text.size(), 3) {
             if off {
                 let corner = pos2(
                     if r.center().x > pt.x {
@@ -494,14 +494,14 @@ impl Labels {
     }
 
     /// A place for a label of `size` next to a marker at `pt`: above right, above left, below
-    /// right or below left of it, else one or two rows further up or down. Returns the place
-    /// taken and whether it lies off the marker (and so needs a leader line); None when no
-    /// place is free.
-    fn place_near(&mut self, pt: Pos2, size: egui::Vec2) -> Option<(Rect, bool)> {
+    /// right or below left of it, else up to `rows − 1` rows further up or down. Returns the
+    /// place taken and whether it lies off the marker (and so needs a leader line); None when
+    /// no place is free.
+    fn place_near(&mut self, pt: Pos2, size: egui::Vec2, rows: usize) -> Option<(Rect, bool)> {
         let gap = 6.0;
         let row = size.y + 2.0;
         let sides = [gap, -gap - size.x];
-        for k in 0..3 {
+        for k in 0..rows {
             let lift = k as f32 * row;
             for (dy, side) in [(-gap - size.y - lift, 0), (-gap - size.y - lift, 1)]
                 .into_iter()
@@ -666,7 +666,7 @@ pub fn stability(
             FontId::proportional(11.0),
             Color32::from_rgb(170, 20, 20),
         );
-        if let Some((r, _)) = labels.place_near(pt, text.size()) {
+        if let Some((r, _)) = labels.place_near(pt, text.size(), 3) {
             p.galley(r.min, text, Color32::from_rgb(170, 20, 20));
         }
     }
@@ -1058,23 +1058,28 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
     p.text(
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
-        format!("Polar plot at {name} (µm)"),
+        format!(
+            "Polar plot at {name} (µm; points labelled in {})",
+            unit_label(unit)
+        ),
         FontId::proportional(14.0),
         Color32::from_gray(40),
     );
+    let mut labels = Labels::new(rect.shrink(2.0));
     for f in [0.25, 0.5, 0.75, 1.0] {
         p.circle_stroke(
             ax.to_screen(0.0, 0.0),
             f as f32 * side / 2.0 / 1.1,
             Stroke::new(1.0, Color32::from_gray(220)),
         );
-        p.text(
-            ax.to_screen(0.0, f * amax / 1.1),
-            Align2::LEFT_BOTTOM,
+        let tick = p.layout_no_wrap(
             format!("{:.3}", f * amax / 1.1),
             FontId::proportional(10.0),
             Color32::from_gray(110),
         );
+        let r = Align2::LEFT_BOTTOM.anchor_size(ax.to_screen(0.0, f * amax / 1.1), tick.size());
+        labels.take(r);
+        p.galley(r.min, tick, Color32::from_gray(110));
     }
     p.line_segment(
         [ax.to_screen(-amax, 0.0), ax.to_screen(amax, 0.0)],
@@ -1098,21 +1103,25 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         );
         p.line_segment([w[0], w[1]], Stroke::new(2.0, c));
     }
-    // Speed labels, no two closer than 36 px.
+    // Speed labels beside their points, no two dots closer than 36 px and no label over
+    // another or over a tick.
     let mut last: Option<Pos2> = None;
     for (&pt, &speed) in pts.iter().zip(&resp.axis) {
         if last.is_some_and(|q| q.distance(pt) < 36.0) {
             continue;
         }
-        last = Some(pt);
-        p.circle_filled(pt, 2.5, Color32::BLACK);
-        p.text(
-            pt + vec2(4.0, -2.0),
-            Align2::LEFT_BOTTOM,
+        let text = p.layout_no_wrap(
             format!("{:.0}", unit.from_rad_s(speed)),
             FontId::proportional(10.0),
             Color32::from_gray(40),
         );
+        let Some((r, _)) = labels.place_near(pt, text.size(), 1) else {
+            continue;
+        };
+        last = Some(pt);
+        labels.take(Rect::from_center_size(pt, vec2(6.0, 6.0)));
+        p.circle_filled(pt, 2.5, Color32::BLACK);
+        p.galley(r.min, text, Color32::from_gray(40));
     }
 }
 
@@ -1623,7 +1632,7 @@ mod tests {
         let size = vec2(48.0, 13.0);
         let placed: Vec<Option<(Rect, bool)>> = markers
             .iter()
-            .map(|&m| labels.place_near(m, size))
+            .map(|&m| labels.place_near(m, size, 3))
             .collect();
         let (alone, off) = placed[6].expect("room beside the lone marker");
         assert!(!off, "the lone marker's label sits beside it");
