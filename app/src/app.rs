@@ -1660,13 +1660,13 @@ impl WhirlApp {
                 rect.left_bottom() + egui::vec2(8.0, -8.0),
                 egui::Align2::LEFT_BOTTOM,
                 format!(
-                    "{} at {:.0} {}: {:.2} {} · ζ {:.4}",
+                    "{} at {:.0} {}: {:.2} {} · ζ {}",
                     m.whirl,
                     self.unit.from_rad_s(self.mode_speed),
                     unit_label(self.unit),
                     self.unit.from_rad_s(m.wd),
                     freq_label(self.unit),
-                    m.zeta
+                    plots::fixed(m.zeta, 4)
                 ),
                 egui::FontId::proportional(13.0),
                 Color32::from_gray(30),
@@ -1710,10 +1710,10 @@ impl WhirlApp {
     fn mode_line(&self, i: usize, md: &Mode) -> String {
         let fu = freq_label(self.unit);
         format!(
-            "{i}: {} {:.2} {fu}, ζ {:.4}",
+            "{i}: {} {:.2} {fu}, ζ {}",
             md.whirl,
             self.unit.from_rad_s(md.wd),
-            md.zeta
+            plots::fixed(md.zeta, 4)
         )
     }
 
@@ -1886,8 +1886,8 @@ impl WhirlApp {
                     self.scene_cache = None;
                 }
                 ui.label(format!("{:.3}", u.from_rad_s(md.wd)));
-                ui.label(format!("{:.5}", md.zeta));
-                ui.label(format!("{:.4}", md.log_dec));
+                ui.label(plots::fixed(md.zeta, 5));
+                ui.label(plots::fixed(md.log_dec, 4));
                 ui.colored_label(plots::whirl_color(md.whirl), md.whirl.as_str());
                 for e in &md.energy.rotors {
                     ui.label(format!("{:.0} %", 100.0 * e));

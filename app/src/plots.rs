@@ -154,6 +154,16 @@ fn fmt_tick(v: f64) -> String {
     }
 }
 
+/// `x` with `decimals` decimals, without the sign of a value that rounds to zero (the round-off
+/// of an undamped mode's damping would read "-0.0000").
+pub fn fixed(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_owned(),
+        _ => s,
+    }
+}
+
 /// Unit label of a speed unit.
 pub fn unit_label(u: SpeedUnit) -> &'static str {
     match u {
@@ -425,14 +435,14 @@ fn nearest_point(
 /// What hovering a curve point says: its curve and whirl, speed, frequency and damping.
 fn point_tooltip(curve: usize, pt: &CurvePoint, u: SpeedUnit) -> String {
     format!(
-        "curve {curve} · {}\nspeed {:.1} {}\nfrequency {:.2} {}\nζ = {:.4}, log dec = {:.4}",
+        "curve {curve} · {}\nspeed {:.1} {}\nfrequency {:.2} {}\nζ = {}, log dec = {}",
         pt.whirl,
         u.from_rad_s(pt.speed),
         unit_label(u),
         u.from_rad_s(pt.wd),
         freq_label(u),
-        pt.zeta,
-        pt.log_dec
+        fixed(pt.zeta, 4),
+        fixed(pt.log_dec, 4)
     )
 }
 
@@ -459,13 +469,13 @@ pub fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit
         .map(|&v| format!("{:.4} {}", v.from_rad_s(cs.speed), unit_label(v)))
         .collect();
     format!(
-        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {:.4}",
+        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {}",
         fmt_tick(cs.order),
         cs.whirl,
         u.from_rad_s(cs.speed),
         unit_label(u),
         others.join(", "),
-        cs.zeta
+        fixed(cs.zeta, 4)
     )
 }
 
@@ -530,7 +540,7 @@ fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {
 
 /// Draws the curve legend in the corner of `plot` that covers the fewest `ink` points (curve
 /// points, order lines, markers) and none of the `keep` rects (labels) where it can, top left
-/// on a tie; returns the rect it took.
+/// on a tie; returns the rect it took (none on a plot too small for it).
 fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) -> Rect {
     let p = ui.painter();
     let items: Vec<(&str, Color32)> = if by_log_dec {
@@ -548,6 +558,10 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) ->
         ]
     };
     let size = vec2(120.0, 16.0 * items.len() as f32 + 6.0);
+    // A plot too small to spare the room goes without (its curves' hover tells their whirl).
+    if plot.width() < 3.0 * size.x || plot.height() < 3.0 * size.y {
+        return Rect::NOTHING;
+    }
     let inner = plot.shrink(4.0);
     let bg = [
         Align2::LEFT_TOP,
@@ -1610,6 +1624,15 @@ mod tests {
     /// marker or the plot's edge; a marker with room around it has its label beside it, above
     /// and to the right.
     #[test]
+    fn rounded_zero_has_no_sign() {
+        assert_eq!(fixed(-3e-7, 5), "0.00000");
+        assert_eq!(fixed(-0.0, 4), "0.0000");
+        assert_eq!(fixed(-6e-5, 4), "-0.0001");
+        assert_eq!(fixed(-0.25, 2), "-0.25");
+        assert_eq!(fixed(1.5e-3, 3), "0.002");
+    }
+
+    #[test]
     fn critical_labels_never_overlap() {
         let area = Rect::from_min_max(pos2(0.0, 0.0), pos2(400.0, 300.0));
         let mut labels = Labels::new(area);
@@ -1669,6 +1692,9 @@ mod tests {
             got.push(legend(ui, plot, false, &top, &[label]));
             // Nothing anywhere: top left.
             got.push(legend(ui, plot, false, &[], &[]));
+            // A plot not three legends wide: none.
+            let small = Rect::from_min_size(plot.min, vec2(300.0, 400.0));
+            got.push(legend(ui, small, false, &[], &[]));
         });
         // (The font atlas this first pass made is not for any renderer.)
         out.textures_delta.clear();
@@ -1676,5 +1702,6 @@ mod tests {
         assert_eq!(got[0].left_bottom(), inner.left_bottom(), "{:?}", got[0]);
         assert_eq!(got[1].right_bottom(), inner.right_bottom(), "{:?}", got[1]);
         assert_eq!(got[2].left_top(), inner.left_top(), "{:?}", got[2]);
+        assert!(!got[3].is_positive(), "{:?}", got[3]);
     }
 }
