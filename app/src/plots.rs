@@ -66,7 +66,11 @@ impl Axes {
         let axis = Stroke::new(1.0, Color32::from_gray(90));
         let font = FontId::proportional(12.0);
         let text = Color32::from_gray(40);
-        for t in nice_ticks(self.x.0, self.x.1, 8) {
+        // About one tick per 70 px across and 28 px up (eight and six at most), so that a
+        // narrow plot's numbers do not run together.
+        let across = ((self.rect.width() / 70.0) as usize).clamp(2, 8);
+        let up = ((self.rect.height() / 28.0) as usize).clamp(3, 6);
+        for t in nice_ticks(self.x.0, self.x.1, across) {
             let s = self.to_screen(t, self.y.0);
             p.line_segment(
                 [pos2(s.x, self.rect.top()), pos2(s.x, self.rect.bottom())],
@@ -80,7 +84,7 @@ impl Axes {
                 text,
             );
         }
-        for t in nice_ticks(self.y.0, self.y.1, 6) {
+        for t in nice_ticks(self.y.0, self.y.1, up) {
             let s = self.to_screen(self.x.0, t);
             p.line_segment(
                 [pos2(self.rect.left(), s.y), pos2(self.rect.right(), s.y)],
@@ -102,18 +106,21 @@ impl Axes {
             font.clone(),
             text,
         );
-        p.text(
+        let y_name = p.text(
             pos2(self.rect.left(), self.rect.top() - 6.0),
             Align2::LEFT_BOTTOM,
             y_label,
             font.clone(),
             text,
         );
-        p.text(
-            pos2(self.rect.center().x, self.rect.top() - 6.0),
-            Align2::CENTER_BOTTOM,
-            title,
-            FontId::proportional(14.0),
+        // The title centred over the plot, or just right of the axis name where a narrow plot
+        // would put the two over each other.
+        let heading = p.layout_no_wrap(title.to_owned(), FontId::proportional(14.0), text);
+        let centred = self.rect.center().x - 0.5 * heading.size().x;
+        let x = centred.max(y_name.right() + 12.0);
+        p.galley(
+            pos2(x, self.rect.top() - 6.0 - heading.size().y),
+            heading,
             text,
         );
     }
@@ -320,6 +327,19 @@ pub fn campbell(
         // (Within the gap a label keeps from its own marker: touching rects count as overlap.)
         labels.take(Rect::from_center_size(pt, vec2(11.0, 11.0)));
     }
+    let onsets: Vec<Pos2> = sweep
+        .onsets
+        .iter()
+        .filter_map(|o| {
+            let cv = sweep.campbell.curves.get(o.curve)?;
+            let wd = interpolate_wd(cv, o.speed);
+            Some(ax.to_screen(u.from_rad_s(o.speed), u.from_rad_s(wd)))
+        })
+        .collect();
+    for &pt in &onsets {
+        ink.extend([pt; 4]);
+        labels.take(Rect::from_center_size(pt, vec2(13.0, 13.0)));
+    }
     // Each order line's name below its end, or further back along it where a marker sits at
     // the end.
     for &n in &sweep.settings.orders {
@@ -372,12 +392,8 @@ pub fn campbell(
             clip.galley(r.min, text, Color32::BLACK);
         }
     }
-    for o in &sweep.onsets {
-        let Some(cv) = sweep.campbell.curves.get(o.curve) else {
-            continue;
-        };
-        let wd = interpolate_wd(cv, o.speed);
-        onset_marker(&clip, ax.to_screen(u.from_rad_s(o.speed), u.from_rad_s(wd)));
+    for &pt in &onsets {
+        onset_marker(&clip, pt);
     }
     if let Some((c, i)) = style.selected
         && let Some(pt) = sweep.campbell.curves.get(c).and_then(|cv| cv.points.get(i))
