@@ -322,10 +322,8 @@ pub fn campbell(
         .filter(|(_, pt)| ax.rect.expand(2.0).contains(*pt))
         .collect();
     for &(_, pt) in &markers {
-        // A marker weighs more than a curve point where the legend looks for room.
-        ink.extend([pt; 4]);
         // (Within the gap a label keeps from its own marker: touching rects count as overlap.)
-        labels.take(Rect::from_center_size(pt, vec2(11.0, 11.0)));
+        labels.marker(pt, 11.0, &mut ink);
     }
     let onsets: Vec<Pos2> = sweep
         .onsets
@@ -337,8 +335,7 @@ pub fn campbell(
         })
         .collect();
     for &pt in &onsets {
-        ink.extend([pt; 4]);
-        labels.take(Rect::from_center_size(pt, vec2(13.0, 13.0)));
+        labels.marker(pt, 13.0, &mut ink);
     }
     // Each order line's name below its end, or further back along it where a marker sits at
     // the end.
@@ -477,7 +474,7 @@ fn onset_marker(p: &egui::Painter, pt: Pos2) {
 }
 
 /// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
-pub fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
+fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
     let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
     let others: Vec<String> = units
         .iter()
@@ -513,6 +510,14 @@ impl Labels {
     /// Marks `r` as taken, whether or not it is free.
     fn take(&mut self, r: Rect) {
         self.taken.push(r);
+    }
+
+    /// Takes a square of side `size` around a marker at `pt`, and counts the marker as ink
+    /// (as much as four curve points) where the legend looks for room.
+    fn marker(&mut self, pt: Pos2, size: f32, ink: &mut Vec<Pos2>) {
+        ink.extend([pt; 4]);
+        self.taken
+            .push(Rect::from_center_size(pt, vec2(size, size)));
     }
 
     fn free(&self, r: Rect) -> bool {
@@ -685,8 +690,8 @@ pub fn stability(
         .filter(|(pt, _)| ax.rect.expand(2.0).contains(*pt))
         .collect();
     for &(pt, _) in &onsets {
-        ink.extend([pt; 4]);
-        labels.take(Rect::from_center_size(pt, vec2(11.0, 11.0)));
+        // (Small enough for the onset's own label to sit beside it.)
+        labels.marker(pt, 11.0, &mut ink);
     }
     labels.take(legend(ui, ax.rect, false, &ink, &labels.taken));
     for &(pt, speed) in &onsets {
