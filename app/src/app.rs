@@ -1050,6 +1050,7 @@ impl WhirlApp {
     #[cfg(not(target_arch = "wasm32"))]
     fn export_view(&mut self, path: PathBuf, view: View) {
         let mut req = crate::render::Request::new(self.doc.clone());
+        req.path = self.path.clone();
         req.view = view;
         req.speed = Some(self.mode_speed);
         req.mode = Some(self.selected_mode);

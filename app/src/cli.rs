@@ -1753,6 +1753,7 @@ fn open_app(path: Option<&Path>) -> Result<String, Failure> {
     let dir = PathBuf::from("whirl-views");
     std::fs::create_dir_all(&dir).map_err(|e| user(format!("error: {}: {e}", dir.display())))?;
     let mut req = crate::render::Request::new(doc);
+    req.path = path.map(Path::to_owned);
     let mut out = String::new();
     for view in ["app", "mode", "campbell", "stability", "nc2o"] {
         req.view = crate::app::View::parse(view).expect("known view");
@@ -1766,6 +1767,7 @@ fn open_app(path: Option<&Path>) -> Result<String, Failure> {
 fn render(a: &RenderArgs) -> Result<String, Failure> {
     let doc = read_doc(a.model.as_deref())?;
     let mut req = crate::render::Request::new(doc);
+    req.path = a.model.clone();
     req.view = crate::app::View::parse(&a.view).ok_or_else(|| {
         user(format!(
             "error: --view '{}': expected mode, campbell, nc2o, stability, table, bode, polar, orbit, shape, waterfall, history, harmonic or app",

@@ -1288,12 +1288,11 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         return;
     }
     let fu = freq_label(unit);
+    let first = cell_edges(speeds, 0);
+    let last = cell_edges(speeds, speeds.len() - 1);
     let ax = Axes {
         rect: plot_area(rect),
-        x: (
-            unit.from_rad_s(speeds[0]),
-            unit.from_rad_s(*speeds.last().expect("two")),
-        ),
+        x: (unit.from_rad_s(first.0), unit.from_rad_s(last.1)),
         y: (0.0, unit.from_rad_s(*freqs.last().expect("one"))),
     };
     let name = ex.probe.map_or(String::new(), |p| {
@@ -1312,15 +1311,10 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         .copied()
         .fold(0.0, f64::max)
         .max(1e-300);
-    let (dx, dy) = (
-        ax.rect.width() / speeds.len() as f32,
-        ax.rect.height() / freqs.len() as f32,
-    );
     for (i, row) in amps.iter().enumerate() {
         for (j, a) in row.iter().enumerate() {
-            let x0 = ax.rect.left() + i as f32 * dx;
-            let y0 = ax.rect.bottom() - (j + 1) as f32 * dy;
-            let r = Rect::from_min_size(pos2(x0, y0), vec2(dx + 0.5, dy + 0.5));
+            // Half a pixel more each way: no seams between cells.
+            let r = waterfall_cell(&ax, unit, speeds, freqs, i, j).expand(0.25);
             // Square root: the weaker harmonics stay visible.
             p.rect_filled(r, 0.0, heat((a / amax).sqrt()));
         }
@@ -1370,8 +1364,16 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     if let Some(h) = response.hover_pos()
         && ax.rect.contains(h)
     {
-        let i = (((h.x - ax.rect.left()) / dx) as usize).min(speeds.len() - 1);
-        let j = (((ax.rect.bottom() - h.y) / dy) as usize).min(freqs.len() - 1);
+        let (sx, fy) = ax.from_screen(h);
+        let nearest = |values: &[f64], v: f64| {
+            (0..values.len())
+                .min_by(|&a, &b| {
+                    let d = |k: usize| (unit.from_rad_s(values[k]) - v).abs();
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap_or(0)
+        };
+        let (i, j) = (nearest(speeds, sx), nearest(freqs, fy));
         response.on_hover_text_at_pointer(format!(
             "{:.0} {} · {:.1} {fu}: {:.3} µm",
             unit.from_rad_s(speeds[i]),
@@ -1380,6 +1382,44 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             amps[i][j] * 1e6
         ));
     }
+}
+
+/// The lower and upper edges of cell `i` along sorted centres `c`: halfway to each neighbour,
+/// as far beyond the first and last centres as their neighbours are.
+fn cell_edges(c: &[f64], i: usize) -> (f64, f64) {
+    let n = c.len();
+    if n < 2 {
+        return (c[i] - 0.5, c[i] + 0.5);
+    }
+    let lo = if i == 0 {
+        c[0] - 0.5 * (c[1] - c[0])
+    } else {
+        0.5 * (c[i - 1] + c[i])
+    };
+    let hi = if i + 1 == n {
+        c[n - 1] + 0.5 * (c[n - 1] - c[n - 2])
+    } else {
+        0.5 * (c[i] + c[i + 1])
+    };
+    (lo, hi)
+}
+
+/// The screen rectangle of the waterfall cell of window `i` and frequency `j` (rad/s values,
+/// axes in `unit`): centred on the window's speed and the bin's frequency.
+fn waterfall_cell(
+    ax: &Axes,
+    unit: SpeedUnit,
+    speeds: &[f64],
+    freqs: &[f64],
+    i: usize,
+    j: usize,
+) -> Rect {
+    let (s0, s1) = cell_edges(speeds, i);
+    let (f0, f1) = cell_edges(freqs, j);
+    Rect::from_two_pos(
+        ax.to_screen(unit.from_rad_s(s0), unit.from_rad_s(f0)),
+        ax.to_screen(unit.from_rad_s(s1), unit.from_rad_s(f1)),
+    )
 }
 
 /// The run-up time history of the probe, with the speed on the right-hand scale.
@@ -1410,20 +1450,14 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         "displacement (µm)",
     );
     let p = ui.painter_at(ax.rect);
-    // At most one point per pixel column: min and max of each column.
     let cols = ax.rect.width().max(1.0) as usize;
     let per = ex.t.len().div_ceil(cols).max(1);
     let blue = palette::egui(palette::FORWARD);
-    for chunk in ex.t.chunks(per).zip(ex.history.chunks(per)) {
-        let (ts, xs) = chunk;
-        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min) * 1e6;
-        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max) * 1e6;
-        let t = ts[0];
-        p.line_segment(
-            [ax.to_screen(t, lo), ax.to_screen(t, hi)],
-            Stroke::new(1.0, blue),
-        );
-    }
+    let trace: Vec<Pos2> = decimated(&ex.t, &ex.history, per)
+        .into_iter()
+        .map(|(t, x)| ax.to_screen(t, x * 1e6))
+        .collect();
+    p.add(Shape::line(trace, Stroke::new(1.0, blue)));
     let smax = ex
         .speed
         .iter()
@@ -1450,6 +1484,40 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         FontId::proportional(11.0),
         Color32::from_rgb(200, 100, 0),
     );
+}
+
+/// A trace of (t, x) samples reduced to at most four points per run of `per` samples: the
+/// run's first sample, its minimum and maximum in the order they occur, and its last, so that
+/// one polyline through them keeps every excursion and stays connected from run to run (a
+/// vertical min–max bar per run leaves gaps where the trace is steep, and draws nothing
+/// where a run holds one sample).
+fn decimated(t: &[f64], x: &[f64], per: usize) -> Vec<(f64, f64)> {
+    let n = t.len().min(x.len());
+    if per <= 1 {
+        return t[..n].iter().copied().zip(x[..n].iter().copied()).collect();
+    }
+    let mut out = Vec::with_capacity(4 * n.div_ceil(per));
+    for start in (0..n).step_by(per) {
+        let run = start..(start + per).min(n);
+        let (mut lo, mut hi) = (run.start, run.start);
+        for i in run.clone() {
+            if x[i] < x[lo] {
+                lo = i;
+            }
+            if x[i] > x[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        let mut last = usize::MAX;
+        for i in [run.start, a, b, run.end - 1] {
+            if i != last {
+                out.push((t[i], x[i]));
+                last = i;
+            }
+        }
+    }
+    out
 }
 
 /// Harmonic-balance sweeps up and down: the largest excursion of the probe over a period.
@@ -1659,10 +1727,74 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
 mod tests {
     use super::*;
 
-    /// Labels placed around a tight cluster of markers (two critical speeds almost at one
-    /// point, others a few pixels apart, one at the plot's edge) never overlap each other, a
-    /// marker or the plot's edge; a marker with room around it has its label beside it, above
-    /// and to the right.
+    /// A decimated trace keeps each run's extremes in the order they occur and its ends, so
+    /// that the polyline through it reaches every peak of the samples and joins the runs;
+    /// with one sample per run it is the samples themselves.
+    #[test]
+    fn a_decimated_trace_keeps_every_peak_and_stays_joined() {
+        let t: Vec<f64> = (0..10_000).map(|i| i as f64 * 1e-3).collect();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|t| (37.0 * t).sin() * (1.0 + t) + 0.3 * (400.0 * t).cos())
+            .collect();
+        assert_eq!(decimated(&t, &x, 1).len(), t.len());
+        let per = 23;
+        let d = decimated(&t, &x, per);
+        assert!(d.len() <= 4 * t.len().div_ceil(per));
+        assert_eq!(d.first(), Some(&(t[0], x[0])));
+        assert_eq!(d.last(), Some(&(t[9999], x[9999])));
+        // Time never runs backwards along the polyline.
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0));
+        for (k, run) in x.chunks(per).enumerate() {
+            let t0 = t[k * per];
+            let t1 = t[k * per + run.len() - 1];
+            let inside: Vec<f64> = d
+                .iter()
+                .filter(|p| (t0..=t1).contains(&p.0))
+                .map(|p| p.1)
+                .collect();
+            let lo = run.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = run.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert!(inside.contains(&lo) && inside.contains(&hi), "run {k}");
+        }
+    }
+
+    /// A waterfall cell is centred on its window's speed and its bin's frequency (it was
+    /// drawn half a bin below its frequency and spread over the plot by index), and the
+    /// cells tile the plot without gaps or overlaps.
+    #[test]
+    fn waterfall_cells_sit_on_their_speed_and_frequency() {
+        let speeds: Vec<f64> = (0..48).map(|i| 10.0 + 20.0 * i as f64).collect();
+        let freqs: Vec<f64> = (1..=120).map(|k| 25.0 * k as f64).collect();
+        let unit = SpeedUnit::Rpm;
+        let (first, last) = (cell_edges(&speeds, 0), cell_edges(&speeds, 47));
+        assert_eq!((first.0, last.1), (0.0, 960.0));
+        let ax = Axes {
+            rect: Rect::from_min_max(pos2(40.0, 20.0), pos2(760.0, 480.0)),
+            x: (unit.from_rad_s(first.0), unit.from_rad_s(last.1)),
+            y: (0.0, unit.from_rad_s(3000.0)),
+        };
+        for (i, j) in [(0, 0), (5, 17), (47, 119), (30, 60)] {
+            let c = waterfall_cell(&ax, unit, &speeds, &freqs, i, j).center();
+            let want = ax.to_screen(unit.from_rad_s(speeds[i]), unit.from_rad_s(freqs[j]));
+            assert!(
+                (c - want).length() < 1e-3,
+                "cell ({i}, {j}) at {c:?}, want {want:?}"
+            );
+        }
+        for i in 0..47 {
+            let (a, b) = (
+                waterfall_cell(&ax, unit, &speeds, &freqs, i, 3),
+                waterfall_cell(&ax, unit, &speeds, &freqs, i + 1, 3),
+            );
+            assert!((a.right() - b.left()).abs() < 1e-3);
+        }
+        let bottom = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 0);
+        let next = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 1);
+        assert!((bottom.top() - next.bottom()).abs() < 1e-3);
+    }
+
+    /// A value that rounds to zero prints without a minus sign.
     #[test]
     fn rounded_zero_has_no_sign() {
         assert_eq!(fixed(-3e-7, 5), "0.00000");
@@ -1672,6 +1804,10 @@ mod tests {
         assert_eq!(fixed(1.5e-3, 3), "0.002");
     }
 
+    /// Labels placed around a tight cluster of markers (two critical speeds almost at one
+    /// point, others a few pixels apart, one at the plot's edge) never overlap each other, a
+    /// marker or the plot's edge; a marker with room around it has its label beside it, above
+    /// and to the right.
     #[test]
     fn critical_labels_never_overlap() {
         let area = Rect::from_min_max(pos2(0.0, 0.0), pos2(400.0, 300.0));

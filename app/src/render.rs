@@ -36,6 +36,9 @@ impl std::fmt::Display for RenderError {
 pub struct Request {
     /// The model.
     pub doc: Document,
+    /// The file the model came from, named in the window's menu bar (the built-in model's
+    /// name when None).
+    pub path: Option<std::path::PathBuf>,
     /// Which view.
     pub view: View,
     /// Speed of the mode shown, rad/s.
@@ -81,6 +84,7 @@ impl Request {
     pub fn new(doc: Document) -> Self {
         Self {
             doc,
+            path: None,
             view: View::App,
             speed: None,
             mode: None,
@@ -96,7 +100,7 @@ impl Request {
 /// The app solved for a request, ready to draw (no window; the solver thread still does the
 /// solving).
 pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
-    let mut app = WhirlApp::new(req.doc.clone(), None, Arc::new(|| {}));
+    let mut app = WhirlApp::new(req.doc.clone(), req.path.clone(), Arc::new(|| {}));
     app.anim.playing = false;
     if let Some(look) = &req.look {
         app.settings = look.settings.clone();

@@ -995,6 +995,12 @@ pub fn modes_at(id: u64, doc: &Document, speed: f64, count: usize) -> Reply {
 /// The largest model the app runs the run-up and harmonic balance for on every edit.
 pub const EXTRAS_MAX_DOFS: usize = 400;
 
+/// Length of the workbench's run-up in periods of the top speed. Each of the waterfall's
+/// [`WATERFALL_WINDOWS`] half-overlapping windows then holds about 80 of them, so that its
+/// frequency resolution (the Hann window's main lobe, about ±2/T) is one bin of the plot,
+/// 1/40 of the top speed; at 200 the 1X ridge was ten bins wide.
+pub const RUN_UP_REVOLUTIONS: f64 = 2000.0;
+
 /// Run-up through the sweep's range (its waterfall, nonlinear elements included) and harmonic
 /// balance when the model has nonlinear elements (cubic bearings, rubs, squeeze films, cracks).
 pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::Cancel) -> Reply {
@@ -1040,12 +1046,13 @@ pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::C
         out.peaks = Some(peaks_refined(&resp.axis, &amp, None, &eval));
     }
     if top > 0.0 {
-        // 200 revolutions of the top speed for the run-up, 30 steps per top-speed period.
-        let duration = 200.0 * std::f64::consts::TAU / top;
-        let dt = std::f64::consts::TAU / top / 30.0;
-        let profile = SpeedProfile::ramp(0.0, top, duration);
+        // 30 steps per top-speed period, every third kept: ten samples per period, above
+        // the Nyquist rate of the waterfall's highest frequency (3X the top speed).
+        let period = std::f64::consts::TAU / top;
+        let profile = SpeedProfile::ramp(0.0, top, RUN_UP_REVOLUTIONS * period);
         let opts = TransientOptions {
-            dt,
+            dt: period / 30.0,
+            every: 3,
             cancel,
             ..TransientOptions::default()
         };
@@ -1086,15 +1093,18 @@ pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::C
     Reply::Extras(Box::new(out))
 }
 
-/// Spectra of a run-up history in 48 windows (Hann, half overlap): (window speeds, frequencies,
-/// amplitude per window and frequency).
+/// Windows of the run-up waterfall.
+pub const WATERFALL_WINDOWS: usize = 48;
+
+/// Spectra of a run-up history in [`WATERFALL_WINDOWS`] windows (Hann, half overlap): (window
+/// speeds, frequencies, amplitude per window and frequency).
 pub fn waterfall(
     t: &[f64],
     speed: &[f64],
     x: &[f64],
     f_max: f64,
 ) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
-    const WINDOWS: usize = 48;
+    const WINDOWS: usize = WATERFALL_WINDOWS;
     const FREQS: usize = 120;
     let n = x.len().min(t.len());
     let len = (2 * n / (WINDOWS + 1)).max(8);

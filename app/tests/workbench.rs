@@ -708,13 +708,49 @@ fn the_run_up_waterfall_peaks_on_the_1x_line_near_the_critical_speed() {
         freqs[j],
         speeds[i]
     );
-    // ...near the first forward critical speed of 5.9.5 (ω_d 87.3–88.4 rad/s in the validation
-    // table), a little after it: this run-up is fast (200 revolutions), which delays the peak.
+    // ...at the first forward critical speed of 5.9.5 (ω_d 87.3–88.4 rad/s in the validation
+    // table), within one window's speed step (6.4 rad/s here). The 200-revolution run-up this
+    // replaced was so fast that its peak came at 102 rad/s.
+    let step = speeds[1] - speeds[0];
     assert!(
-        (85.0..110.0).contains(&speeds[i]),
-        "peak at {} rad/s",
+        (speeds[i] - 88.0).abs() <= step,
+        "peak at {} rad/s, windows {step} rad/s apart",
         speeds[i]
     );
+}
+
+#[test]
+fn the_run_up_trace_is_drawn_as_one_joined_line() {
+    let mut app = solved_model("friswell_5_9_5_unbalance.toml");
+    assert!(
+        app.extras.as_ref().is_some_and(|e| e.t.len() > 1000),
+        "a run-up"
+    );
+    let img = rendered(&mut app, View::History, [800, 500]);
+    // The rows of each column the blue trace reaches, antialiased edges included (the speed
+    // line is orange, the grid and text grey).
+    let bluish = |c: [u8; 4]| c[2] as i32 - c[0] as i32 > 40;
+    let spans: Vec<Option<(u32, u32)>> = (0..img.width())
+        .map(|x| {
+            let ys: Vec<u32> = (0..img.height())
+                .filter(|&y| bluish(img.get_pixel(x, y).0))
+                .collect();
+            Some((*ys.first()?, *ys.last()?))
+        })
+        .collect();
+    let first = spans.iter().position(Option::is_some).expect("a trace");
+    let last = spans.iter().rposition(Option::is_some).expect("a trace");
+    assert!(last - first > 600, "the trace spans {first}..{last}");
+    for x in first..last {
+        let (Some(a), Some(b)) = (spans[x], spans[x + 1]) else {
+            panic!("no trace in column {} (between {first} and {last})", x + 1);
+        };
+        assert!(
+            b.0 <= a.1 + 2 && a.0 <= b.1 + 2,
+            "the trace breaks between columns {x} ({a:?}) and {} ({b:?})",
+            x + 1
+        );
+    }
 }
 
 #[test]
@@ -1011,6 +1047,27 @@ fn a_view_exported_from_the_window_is_drawn_as_the_window_shows_it() {
     assert_eq!(shown.nc2o_step, 3);
     assert_eq!(shown.operating, Some((100.0, 200.0)));
     assert!(shown.by_log_dec);
+}
+
+#[test]
+fn the_rendered_window_names_the_file_it_shows() {
+    use whirl::render::{Request, solved_app};
+    let file = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/friswell_5_9_9.toml"
+    ));
+    let text = std::fs::read_to_string(file).expect("the shipped model");
+    let doc = whirl_solver::model::parse_document(&text, "friswell_5_9_9.toml").expect("parses");
+    let mut req = Request::new(doc);
+    req.path = Some(file.to_owned());
+    let mut h = harness(solved_app(&req).expect("solves"));
+    h.run_steps(2);
+    // The menu bar names the file, not the built-in model.
+    h.get_by_label(&file.display().to_string());
+    assert!(
+        h.query_by_label_contains("built in").is_none(),
+        "the built-in model's name is shown for another file"
+    );
 }
 
 #[test]
