@@ -300,6 +300,40 @@ fn critical_speeds_agree_with_campbell_crossings_on_every_shipped_model() {
     assert!(compared >= 15, "only {compared} critical speeds compared");
 }
 
+/// The modes of a repeated eigenvalue are tracked together: on Friswell 5.9.1 (isotropic) with
+/// 8 tracked modes, every lateral curve at rest has its partner of the same frequency, though
+/// the lowest 8 at rest end inside a pair (the pair at 10 181 cpm, whose backward mode comes
+/// down into the lowest 8 at speed, lost its forward partner).
+#[test]
+fn a_repeated_pair_is_never_cut_by_the_tracked_count() {
+    let (_, model, system) = load("friswell_5_9_1");
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(10000.0, 51),
+        &CampbellOptions {
+            modes: 8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let at_rest: Vec<f64> = c
+        .curves
+        .iter()
+        .filter_map(|cv| cv.points.first())
+        .filter(|p| p.speed == 0.0 && p.whirl.is_lateral() && p.wd > 1.0)
+        .map(|p| p.wd)
+        .collect();
+    assert!(at_rest.len() >= 6, "{at_rest:?}");
+    for w in &at_rest {
+        let partners = at_rest
+            .iter()
+            .filter(|v| (*v - w).abs() <= 1e-6 * w)
+            .count();
+        assert_eq!(partners, 2, "{w} rad/s at rest: {at_rest:?}");
+    }
+}
+
 /// The undamped Friswell 5.9.1 critical speeds are real roots (ζ = 0) with whirl labels.
 #[test]
 fn undamped_critical_speeds_are_real() {

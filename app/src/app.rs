@@ -1784,6 +1784,8 @@ impl WhirlApp {
             ("forward whirl", palette::FORWARD),
             ("backward whirl", palette::BACKWARD),
             ("straight line (no sense)", palette::LINEAR),
+            // The bearing rings are not orbits, though they circle the shaft as orbits do.
+            ("bearing", palette::BEARING),
         ] {
             p.line_segment(
                 [
@@ -1881,14 +1883,17 @@ impl WhirlApp {
             ui.checkbox(&mut self.by_log_dec, "colour by log dec");
             if let Some(s) = &self.sweep {
                 ui.separator();
-                // The first few 1X critical speeds; how many more there are (their markers
-                // tell their values on hover).
+                // The first few 1X critical speeds on the curves; how many more there are
+                // (their markers tell their values on hover), and the heavily damped roots
+                // that no curve crosses near (listed on hover).
                 const SHOWN: usize = 6;
+                let off = plots::off_curve_criticals(s);
                 let all: Vec<f64> = s
                     .criticals
                     .iter()
-                    .filter(|c| c.order == 1.0)
-                    .map(|c| self.unit.from_rad_s(c.speed))
+                    .enumerate()
+                    .filter(|(i, c)| c.order == 1.0 && !off.contains(i))
+                    .map(|(_, c)| self.unit.from_rad_s(c.speed))
                     .collect();
                 let crit: Vec<String> = all.iter().take(SHOWN).map(|v| format!("{v:.0}")).collect();
                 let more = match all.len().saturating_sub(SHOWN) {
@@ -1904,6 +1909,29 @@ impl WhirlApp {
                         unit_label(self.unit)
                     )
                 });
+                if !off.is_empty() {
+                    let roots: Vec<String> = off
+                        .iter()
+                        .map(|&i| {
+                            let c = &s.criticals[i];
+                            format!(
+                                "{}X {:.0} {} {} (ζ {})",
+                                plots::fmt_tick(c.order),
+                                self.unit.from_rad_s(c.speed),
+                                unit_label(self.unit),
+                                c.whirl,
+                                plots::fixed(c.zeta, 2)
+                            )
+                        })
+                        .collect();
+                    ui.label(format!("· {} off the curves", off.len()))
+                        .on_hover_text(format!(
+                            "Synchronous critical speeds (λ = i·n·Ω) that no tracked curve \
+                             crosses its order line within 1 % of: heavily damped modes, for \
+                             which ω_d = nΩ and the synchronous root part.\n{}",
+                            roots.join("\n")
+                        ));
+                }
             }
         });
         let Some(sweep) = self.sweep.clone() else {
@@ -1989,7 +2017,23 @@ impl WhirlApp {
         };
         let n = s.campbell.nc2o.len();
         if n > 0 {
-            ui.add(egui::Slider::new(&mut self.nc2o_step, 0..=n - 1).text("step"));
+            // The slider reads and takes the step numbers the title and the JSON use (from 1),
+            // not the index into the list.
+            let steps: Vec<usize> = s.campbell.nc2o.iter().map(|st| st.step).collect();
+            let shown = steps.clone();
+            ui.add(
+                egui::Slider::new(&mut self.nc2o_step, 0..=n - 1)
+                    .text("step")
+                    .custom_formatter(move |v, _| {
+                        shown
+                            .get(v.round().max(0.0) as usize)
+                            .map_or(String::new(), |st| st.to_string())
+                    })
+                    .custom_parser(move |t| {
+                        let want: usize = t.trim().parse().ok()?;
+                        steps.iter().position(|&st| st == want).map(|i| i as f64)
+                    }),
+            );
         }
         plots::nc2o(ui, &s, self.nc2o_step, self.unit);
     }
@@ -2075,7 +2119,10 @@ impl WhirlApp {
 pub fn first_forward(modes: &[Mode]) -> usize {
     modes
         .iter()
-        .position(|m| !m.rigid_body && matches!(m.whirl, whirl_solver::analysis::Whirl::Fw))
+        .position(|m| {
+            use whirl_solver::analysis::Whirl;
+            !m.rigid_body && matches!(m.whirl, Whirl::Fw | Whirl::Fp)
+        })
         .or_else(|| modes.iter().position(|m| !m.rigid_body))
         .unwrap_or(0)
 }

@@ -294,8 +294,8 @@ struct RenderArgs {
     /// history, harmonic or app (the whole window).
     #[arg(long, default_value = "app")]
     view: String,
-    /// Speed of the mode shown, with a unit, 0 to 1e7 rad/s (default: 0 rpm, or the
-    /// Campbell's first speed).
+    /// Speed of the mode shown, with a unit, 0 to 1e7 rad/s (default: 4000 rpm); the orbit
+    /// and shape views show the nearest speed of their response sweep, named in their title.
     #[arg(long)]
     speed: Option<String>,
     /// Index of the mode shown at that speed (default: the first forward mode).
@@ -2326,7 +2326,8 @@ struct CampbellArgs {
     /// mid-curve.
     #[arg(long)]
     speeds: Option<String>,
-    /// Number of curves tracked (lowest modes; a note says so when the model has fewer).
+    /// Number of curves tracked (lowest modes, and the partner of a repeated eigenvalue
+    /// that one of them belongs to; a note says so when the model has fewer).
     #[arg(long, default_value = "12")]
     modes: String,
     /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000).

@@ -147,7 +147,8 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     out
 }
 
-fn fmt_tick(v: f64) -> String {
+/// A tick or order value as short as it reads exactly enough: "2.5", "1000", "1.0e-4".
+pub fn fmt_tick(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
         "0".into()
@@ -194,8 +195,9 @@ pub fn whirl_color(w: Whirl) -> Color32 {
     match w {
         Whirl::Fw | Whirl::Fp => palette::egui(palette::FORWARD),
         Whirl::Bw | Whirl::Bp => palette::egui(palette::BACKWARD),
-        Whirl::Mx => palette::egui(palette::LINEAR),
-        Whirl::Ln => Color32::from_rgb(120, 90, 160),
+        // Planar: every node's orbit a straight line, drawn as the 3D view draws such orbits.
+        Whirl::Ln => palette::egui(palette::LINEAR),
+        Whirl::Mx => Color32::from_rgb(120, 90, 160),
         Whirl::Ax | Whirl::Tr => Color32::from_gray(130),
     }
 }
@@ -310,14 +312,16 @@ pub fn campbell(
                 .map(|pt| ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd))),
         );
     }
-    // Critical speeds (synchronous problem) on their order lines, and instability onsets.
-    let markers: Vec<(usize, Pos2)> = sweep
-        .criticals
-        .iter()
-        .enumerate()
-        .map(|(i, cs)| {
-            let pt = ax.to_screen(u.from_rad_s(cs.speed), u.from_rad_s(cs.order * cs.speed));
-            (i, pt)
+    // Where the tracked curves cross the order lines (at the synchronous critical speed where
+    // one lies within 1 %), and instability onsets.
+    let markers: Vec<(Marker, Pos2)> = campbell_markers(sweep)
+        .into_iter()
+        .map(|m| {
+            let (order, speed) = m.at(sweep);
+            (
+                m,
+                ax.to_screen(u.from_rad_s(speed), u.from_rad_s(order * speed)),
+            )
         })
         .filter(|(_, pt)| ax.rect.expand(2.0).contains(*pt))
         .collect();
@@ -359,13 +363,21 @@ pub fn campbell(
     }
     let legend_at = legend(ui, ax.rect, style.by_log_dec, &ink, &labels.taken);
     labels.take(legend_at);
-    for &(i, pt) in &markers {
-        let cs = &sweep.criticals[i];
-        clip.circle_stroke(pt, 5.0, Stroke::new(1.5, Color32::BLACK));
+    // Right to left: of two markers a few pixels apart, the right one takes the place to the
+    // right of it and the left one the place to its left, so the labels read in order.
+    let mut by_x = markers.clone();
+    by_x.sort_by(|a, b| b.1.x.total_cmp(&a.1.x));
+    for &(m, pt) in &by_x {
+        // A crossing with no synchronous root beside it (a heavily damped mode) in grey.
+        let ink = match m {
+            Marker::Critical(_) => Color32::BLACK,
+            Marker::Crossing(_) => Color32::from_gray(110),
+        };
+        clip.circle_stroke(pt, 5.0, Stroke::new(1.5, ink));
         let text = p.layout_no_wrap(
-            format!("{:.0} {}", u.from_rad_s(cs.speed), unit_label(u)),
+            format!("{:.0} {}", u.from_rad_s(m.at(sweep).1), unit_label(u)),
             FontId::proportional(11.0),
-            Color32::BLACK,
+            ink,
         );
         // Beside the marker, else a row or two further off with a leader line; a label with
         // no room left is shown on hover only.
@@ -386,7 +398,7 @@ pub fn campbell(
                 let from = pt + (corner - pt).normalized() * 6.0;
                 clip.line_segment([from, corner], Stroke::new(0.8, Color32::from_gray(90)));
             }
-            clip.galley(r.min, text, Color32::BLACK);
+            clip.galley(r.min, text, ink);
         }
     }
     for &pt in &onsets {
@@ -407,7 +419,7 @@ pub fn campbell(
         let best = nearest_point(sweep, h, at);
         let marker = markers
             .iter()
-            .map(|&(i, pt)| (pt.distance_sq(h), i))
+            .map(|&(m, pt)| (pt.distance_sq(h), m))
             .filter(|(d, _)| *d <= 64.0)
             .min_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((c, i)) = best {
@@ -415,7 +427,8 @@ pub fn campbell(
             picked = Some((c, i));
         }
         let tip = match (marker, picked) {
-            (Some((_, i)), _) => Some(critical_tooltip(&sweep.criticals[i], u)),
+            (Some((_, Marker::Critical(i))), _) => Some(critical_tooltip(&sweep.criticals[i], u)),
+            (Some((_, Marker::Crossing(k))), _) => Some(crossing_tooltip(sweep, k, u)),
             (None, Some((c, i))) => Some(point_tooltip(c, &sweep.campbell.curves[c].points[i], u)),
             (None, None) => None,
         };
@@ -474,6 +487,117 @@ fn onset_marker(p: &egui::Painter, pt: Pos2) {
 }
 
 /// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
+/// A marker of the Campbell diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    /// The synchronous critical speed `criticals[i]`, where a tracked curve crosses its order
+    /// line (within [`ON_CURVE`]).
+    Critical(usize),
+    /// The order crossing `crossings[k]` of a tracked curve with no synchronous critical speed
+    /// within [`ON_CURVE`]: a heavily damped mode, for which ω_d = nΩ and the root of
+    /// λ = i·n·Ω lie apart (they part by O(ζ²)).
+    Crossing(usize),
+}
+
+/// How near (relative speed) a synchronous critical speed must lie to a curve's crossing of
+/// its order line to be marked there: ten times the 0.1 % the two agree to on lightly damped
+/// modes, which ζ up to about 0.14 stays within (ζ²/2).
+pub const ON_CURVE: f64 = 0.01;
+
+impl Marker {
+    /// (order, speed in rad/s) of the marker.
+    pub fn at(self, sweep: &Sweep) -> (f64, f64) {
+        match self {
+            Marker::Critical(i) => (sweep.criticals[i].order, sweep.criticals[i].speed),
+            Marker::Crossing(k) => (sweep.crossings[k].order, sweep.crossings[k].speed),
+        }
+    }
+}
+
+/// The markers of the Campbell diagram: one per crossing of a tracked curve with an order
+/// line, placed at the synchronous critical speed of that order and whirl sense nearest it
+/// where one lies within [`ON_CURVE`] (each root matched once, nearest pairs first), at the
+/// crossing itself otherwise. A synchronous root that no curve crosses near has no marker: on
+/// the order line it would sit where no curve is. On 5.9.5 (0–10 000 rpm) these are heavily
+/// damped roots: 5095 rpm FW (ζ 0.85), 6497 rpm BW (ζ 0.28), 7160 rpm FW (ζ 0.70) and
+/// 8986 rpm BW (ζ 0.60), while the curves cross 1X at 5943, 6531, 7760 and 9711 rpm.
+pub fn campbell_markers(sweep: &Sweep) -> Vec<Marker> {
+    let rel = |a: f64, b: f64| (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE);
+    // Forward (FW, FP) and backward (BW, BP) whirl are never the same mode.
+    let sense = |w: Whirl| match w {
+        Whirl::Fw | Whirl::Fp => 1,
+        Whirl::Bw | Whirl::Bp => -1,
+        _ => 0,
+    };
+    let same_sense = |a: Whirl, b: Whirl| sense(a) * sense(b) >= 0;
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (k, x) in sweep.crossings.iter().enumerate() {
+        for (i, cs) in sweep.criticals.iter().enumerate() {
+            let gap = rel(x.speed, cs.speed);
+            if cs.order == x.order && gap <= ON_CURVE && same_sense(cs.whirl, x.whirl) {
+                pairs.push((gap, k, i));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut of_crossing = vec![None; sweep.crossings.len()];
+    let mut used = vec![false; sweep.criticals.len()];
+    for (_, k, i) in pairs {
+        if of_crossing[k].is_none() && !used[i] {
+            of_crossing[k] = Some(i);
+            used[i] = true;
+        }
+    }
+    of_crossing
+        .iter()
+        .enumerate()
+        .map(|(k, i)| i.map_or(Marker::Crossing(k), Marker::Critical))
+        .collect()
+}
+
+/// The synchronous critical speeds no marker shows ([`campbell_markers`]): heavily damped roots
+/// away from every curve's crossing.
+pub fn off_curve_criticals(sweep: &Sweep) -> Vec<usize> {
+    let shown: Vec<usize> = campbell_markers(sweep)
+        .into_iter()
+        .filter_map(|m| match m {
+            Marker::Critical(i) => Some(i),
+            Marker::Crossing(_) => None,
+        })
+        .collect();
+    (0..sweep.criticals.len())
+        .filter(|i| !shown.contains(i))
+        .collect()
+}
+
+/// The tooltip of a crossing with no synchronous critical speed beside it.
+fn crossing_tooltip(sweep: &Sweep, k: usize, u: SpeedUnit) -> String {
+    let x = &sweep.crossings[k];
+    let zeta = sweep
+        .campbell
+        .curves
+        .get(x.curve)
+        .and_then(|cv| {
+            cv.points.iter().min_by(|a, b| {
+                (a.speed - x.speed)
+                    .abs()
+                    .total_cmp(&(b.speed - x.speed).abs())
+            })
+        })
+        .map_or(f64::NAN, |p| p.zeta);
+    format!(
+        "curve {} · {} crosses {}X at {:.2} {}\nζ ≈ {} there: heavily damped, no synchronous \
+         critical speed within {:.0} %",
+        x.curve,
+        x.whirl,
+        fmt_tick(x.order),
+        u.from_rad_s(x.speed),
+        unit_label(u),
+        fixed(zeta, 3),
+        ON_CURVE * 100.0
+    )
+}
+
 fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
     let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
     let others: Vec<String> = units
@@ -575,6 +699,7 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) ->
             ("forward", whirl_color(Whirl::Fw)),
             ("backward", whirl_color(Whirl::Bw)),
             ("mixed", whirl_color(Whirl::Mx)),
+            ("planar", whirl_color(Whirl::Ln)),
             ("axial/torsional", whirl_color(Whirl::Ax)),
         ]
     };
@@ -598,7 +723,7 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) ->
         1000 * hidden + ink.iter().filter(|&&q| cover.contains(q)).count()
     })
     .expect("four corners");
-    p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 220));
+    p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 170));
     let x = bg.left() + 4.0;
     let mut y = bg.top() + 4.0;
     for (name, c) in items {
@@ -946,7 +1071,7 @@ pub fn bode(
     };
     ax.frame(
         ui,
-        &format!("Unbalance response at {name}"),
+        &format!("Unbalance response at {name}{}", linear_only(&sweep.model)),
         "",
         "amplitude (µm)",
     );
@@ -1113,25 +1238,30 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
         format!(
-            "Polar plot at {name} (µm; points labelled in {})",
-            unit_label(unit)
+            "Polar plot at {name} (µm; points labelled in {}){}",
+            unit_label(unit),
+            linear_only(&sweep.model)
         ),
         FontId::proportional(14.0),
         Color32::from_gray(40),
     );
     let mut labels = Labels::new(rect.shrink(2.0));
-    for f in [0.25, 0.5, 0.75, 1.0] {
+    // Rings at round amplitudes up to the largest.
+    for v in nice_ticks(0.0, amax / 1.1, 4)
+        .into_iter()
+        .filter(|&v| v > 0.0 && v <= amax)
+    {
         p.circle_stroke(
             ax.to_screen(0.0, 0.0),
-            f as f32 * side / 2.0 / 1.1,
+            (v / amax) as f32 * side / 2.0,
             Stroke::new(1.0, Color32::from_gray(220)),
         );
         let tick = p.layout_no_wrap(
-            format!("{:.3}", f * amax / 1.1),
+            fmt_tick(v),
             FontId::proportional(10.0),
             Color32::from_gray(110),
         );
-        let r = Align2::LEFT_BOTTOM.anchor_size(ax.to_screen(0.0, f * amax / 1.1), tick.size());
+        let r = Align2::LEFT_BOTTOM.anchor_size(ax.to_screen(0.0, v), tick.size());
         labels.take(r);
         p.galley(r.min, tick, Color32::from_gray(110));
     }
@@ -1195,13 +1325,23 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit, phase: f6
         .flat_map(|(r, rot)| rot.nodes.iter().map(move |&n| (r, n)))
         .collect();
     let p = ui.painter_at(rect);
+    let major = |r: usize, n: usize| {
+        whirl_solver::analysis::response::orbit(&h.q, n, &model.rotors[r].frame).0
+    };
+    let rmax = nodes
+        .iter()
+        .map(|&(r, n)| major(r, n))
+        .fold(0.0, f64::max)
+        .max(1e-30);
     p.text(
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
         format!(
-            "Unbalance orbits at {:.0} {} (common scale)",
+            "Unbalance orbits at {:.0} {} (common scale: the grey circle is {} µm){}",
             unit.from_rad_s(resp.axis[i]),
-            unit_label(unit)
+            unit_label(unit),
+            significant(rmax * 1e6, 3),
+            linear_only(model)
         ),
         FontId::proportional(14.0),
         Color32::from_gray(40),
@@ -1209,11 +1349,6 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit, phase: f6
     if nodes.is_empty() {
         return;
     }
-    let rmax = nodes
-        .iter()
-        .map(|&(r, n)| whirl_solver::analysis::response::orbit(&h.q, n, &model.rotors[r].frame).0)
-        .fold(0.0, f64::max)
-        .max(1e-30);
     let cols = (nodes.len() as f32).sqrt().ceil() as usize;
     let rows = nodes.len().div_ceil(cols);
     let area = Rect::from_min_max(rect.min + vec2(8.0, 28.0), rect.max - vec2(8.0, 8.0));
@@ -1269,15 +1404,49 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit, phase: f6
         p.text(
             c + vec2(0.0, radius + 2.0),
             Align2::CENTER_TOP,
-            model.nodes[n].name.clone(),
+            format!(
+                "{} · {} µm",
+                model.nodes[n].name,
+                significant(major(r, n) * 1e6, 3)
+            ),
             FontId::proportional(10.0),
             Color32::from_gray(40),
         );
     }
 }
 
+/// What the title of a linear response view adds on a model with nonlinear elements (cubic
+/// or tabled bearing springs, rubs, squeeze films, cracks), which the synchronous response
+/// leaves out: on `jeffcott_rub.toml` its peak is twice the rub clearance, where the harmonic
+/// balance (the HB tab) stops at the contact.
+fn linear_only(model: &whirl_solver::model::FeModel) -> &'static str {
+    let nonlinear = model
+        .bearings
+        .iter()
+        .any(|b| b.cubic.is_some() || b.force_table.is_some())
+        || !model.rubs.is_empty()
+        || !model.squeeze_films.is_empty()
+        || !model.cracks.is_empty();
+    if nonlinear {
+        " — linear: nonlinear elements left out (HB tab has them)"
+    } else {
+        ""
+    }
+}
+
+/// `x` with `digits` significant figures in fixed notation (no exponent), without a minus
+/// sign on a value that rounds to zero.
+pub fn significant(x: f64, digits: usize) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return fixed(x, 0);
+    }
+    let magnitude = x.abs().log10().floor() as i64;
+    let decimals = (digits as i64 - 1 - magnitude).clamp(0, 12) as usize;
+    fixed(x, decimals)
+}
+
 /// The run-up waterfall: the spectrum of the probe in windows along the run-up, as a heat map
-/// of speed against frequency, with the 1X and 2X lines.
+/// of speed against frequency, with the 0.5X, 1X, 2X and 3X lines.
 pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
     let Some((speeds, freqs, amps)) = &ex.waterfall else {
@@ -1320,7 +1489,9 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         }
     }
     let order = Color32::from_rgb(230, 120, 0);
-    for n in [1.0, 2.0] {
+    // The frequency axis reaches 3X: sub-synchronous whirl (oil whirl near 0.5X) and the
+    // harmonics of a nonlinear response (3X of cubic springs) have their lines too.
+    for n in [0.5, 1.0, 2.0, 3.0] {
         p.line_segment(
             [
                 ax.to_screen(ax.x.0, n * ax.x.0),
@@ -1606,8 +1777,27 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.0), b.max(p.0))
         });
-    let amax = all.fold(0.0f64, |m, p| m.max(p.1)).max(1e-30);
+    let amax = all.fold(0.0f64, |m, p| m.max(p.1));
     if !z0.is_finite() {
+        return;
+    }
+    // A shape along the rotor needs two stations, and a response to draw: at rest the
+    // unbalance force m·r·Ω² is zero (what is left is round-off).
+    let message = if z1 - z0 <= 0.0 {
+        Some("A single-station rotor has no deflected shape along it: see the Orbits tab.")
+    } else if resp.axis[i] == 0.0 || amax.is_nan() || amax <= 0.0 {
+        Some("No response at this speed: the unbalance force m·r·Ω² is zero at rest.")
+    } else {
+        None
+    };
+    if let Some(text) = message {
+        ui.painter().text(
+            rect.center(),
+            Align2::CENTER_CENTER,
+            text,
+            FontId::proportional(13.0),
+            Color32::from_gray(60),
+        );
         return;
     }
     // Displacements in µm when the response is small enough to read that way.
@@ -1625,9 +1815,10 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
     ax.frame(
         ui,
         &format!(
-            "Deflected shape at {:.0} {}",
+            "Deflected shape at {:.0} {}{}",
             unit.from_rad_s(resp.axis[i]),
-            unit_label(unit)
+            unit_label(unit),
+            linear_only(&sweep.model)
         ),
         "Axial position (m)",
         &format!("Displacement ({label})"),
@@ -1792,6 +1983,17 @@ mod tests {
         let bottom = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 0);
         let next = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 1);
         assert!((bottom.top() - next.bottom()).abs() < 1e-3);
+    }
+
+    /// Significant figures in fixed notation.
+    #[test]
+    fn significant_figures() {
+        assert_eq!(significant(18.541, 3), "18.5");
+        assert_eq!(significant(2.0349, 3), "2.03");
+        assert_eq!(significant(0.0012345, 3), "0.00123");
+        assert_eq!(significant(60123.0, 3), "60123");
+        assert_eq!(significant(-0.5, 2), "-0.50");
+        assert_eq!(significant(0.0, 3), "0");
     }
 
     /// A value that rounds to zero prints without a minus sign.

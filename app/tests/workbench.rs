@@ -720,6 +720,56 @@ fn the_run_up_waterfall_peaks_on_the_1x_line_near_the_critical_speed() {
 }
 
 #[test]
+fn every_campbell_marker_sits_on_a_curve_where_it_crosses_its_order_line() {
+    use whirl::plots::{Marker, campbell_markers, off_curve_criticals};
+    // 5.9.5: damped bearings, whose heavily damped modes (ζ up to 0.85) have synchronous roots
+    // far from where their curves cross 1X.
+    let app = solved_model("friswell_5_9_5.toml");
+    let sweep = app.sweep.clone().expect("solved");
+    let markers = campbell_markers(&sweep);
+    assert_eq!(markers.len(), sweep.crossings.len());
+    let wd_at = |cv: &whirl_solver::analysis::Curve, s: f64| {
+        cv.points.windows(2).find_map(|w| {
+            (w[0].speed <= s && s <= w[1].speed && w[1].speed > w[0].speed).then(|| {
+                let t = (s - w[0].speed) / (w[1].speed - w[0].speed);
+                w[0].wd + t * (w[1].wd - w[0].wd)
+            })
+        })
+    };
+    for m in &markers {
+        let (order, speed) = m.at(&sweep);
+        let gap = sweep
+            .campbell
+            .curves
+            .iter()
+            .filter_map(|cv| wd_at(cv, speed))
+            .map(|wd| (wd - order * speed).abs() / (order * speed))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            gap < 0.02,
+            "{m:?} at {speed} rad/s is {gap:.3} off every curve"
+        );
+        if let Marker::Critical(i) = *m {
+            let cs = &sweep.criticals[i];
+            assert!(cs.zeta.is_finite());
+        }
+    }
+    // The lightly damped roots are all on the curves; the root at 533.5 rad/s (5095 rpm, FW,
+    // ζ 0.85), where no curve crosses 1X, is not.
+    let off = off_curve_criticals(&sweep);
+    for (i, cs) in sweep.criticals.iter().enumerate() {
+        if cs.zeta.abs() < 0.1 && cs.speed < 0.98 * sweep.settings.speeds.last().unwrap() {
+            assert!(!off.contains(&i), "{cs:?} is off the curves");
+        }
+    }
+    assert!(
+        off.iter()
+            .any(|&i| (sweep.criticals[i].speed - 533.53).abs() < 0.5),
+        "{off:?}"
+    );
+}
+
+#[test]
 fn the_run_up_trace_is_drawn_as_one_joined_line() {
     let mut app = solved_model("friswell_5_9_5_unbalance.toml");
     assert!(

@@ -23,7 +23,9 @@ use crate::model::FeModel;
 /// Options of a Campbell sweep.
 #[derive(Debug, Clone)]
 pub struct CampbellOptions {
-    /// Number of curves to track (the lowest modes by ω_d).
+    /// Number of curves to track: the lowest modes by ω_d, and with any of them the other
+    /// modes of its repeated eigenvalue (an isotropic rotor's pair at rest), which have no
+    /// order between them.
     pub modes: usize,
     /// NC2O value above which two modes may be matched, in (0, 1].
     pub threshold: f64,
@@ -1550,6 +1552,10 @@ fn sweep_mode_options(system: &System, first: f64, opts: &CampbellOptions) -> Mo
 
 /// The Campbell diagram of a tracked sweep: curves from the per-step assignments, those that
 /// are ever among the tracked lowest, renumbered in order.
+/// Eigenvalues closer than this (relative) are one repeated eigenvalue when the tracked curves
+/// are chosen.
+const REPEATED: f64 = 1e-6;
+
 fn finish(sw: Sweep, opts: &CampbellOptions) -> Campbell {
     let mut points: Vec<Vec<CurvePoint>> = vec![Vec::new(); sw.next_curve];
     let mut keep = vec![false; sw.next_curve];
@@ -1566,6 +1572,32 @@ fn finish(sw: Sweep, opts: &CampbellOptions) -> Campbell {
                 log_dec: md.log_dec,
                 whirl: md.whirl,
             });
+        }
+    }
+    // The modes of a repeated eigenvalue (an isotropic rotor's pairs at rest) have no order
+    // between them: where one is among the lowest `modes`, so are the others. Else the cut
+    // would keep one half of a pair (its backward curve, say, but not the forward one) by how
+    // the solver happened to order equal values.
+    loop {
+        let mut grew = false;
+        for st in &sw.steps {
+            let members: Vec<(c64, usize)> = st
+                .modes
+                .iter()
+                .zip(&st.curve)
+                .filter_map(|(md, c)| c.map(|c| (md.lambda, c)))
+                .collect();
+            for &(li, ci) in &members {
+                for &(lj, cj) in &members {
+                    if keep[ci] && !keep[cj] && (lj - li).norm() <= REPEATED * li.norm() {
+                        keep[cj] = true;
+                        grew = true;
+                    }
+                }
+            }
+        }
+        if !grew {
+            break;
         }
     }
     let mut new_id = vec![None; sw.next_curve];

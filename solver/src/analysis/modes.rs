@@ -127,7 +127,8 @@ pub struct Mode {
     pub energy: EnergyShares,
     /// ‖(λ²M + λC̃ + K̃)φ‖ / (‖K̃‖_F·‖φ‖).
     pub residual: f64,
-    /// Mode shape on every node (ux uy uz rx ry rz), largest translation 1.
+    /// Mode shape on every node (ux uy uz rx ry rz), largest translation 1 (largest component
+    /// 1 where every translation is below 1e-8 of it: a torsional mode).
     pub shape: Vec<[c64; 6]>,
     /// Right eigenvector of the scaled state pencil (for tracking and modal response).
     pub right: Vec<c64>,
@@ -585,6 +586,8 @@ fn make_mode(
     let residual = quadratic_residual(sm, lambda, &q, k_norm);
     let mut full = system.dofs.expand(&q);
     // Normalise: largest translation (or, if none, largest component) real and equal to 1.
+    // A translation below 1e-8 of the largest component is none: a torsional mode's lateral
+    // round-off (1e-17 of its twist) would otherwise be scaled to 1, and its twist to 1e17.
     // (Compared by squared modulus: a modulus costs a `hypot` per component.)
     let pick = |only_trans: bool| {
         full.iter()
@@ -593,8 +596,9 @@ fn make_mode(
             .max_by(|a, b| a.1.norm_sqr().total_cmp(&b.1.norm_sqr()))
             .map(|(i, v)| (i, *v))
     };
+    let any = pick(false).map_or(0.0, |(_, v)| v.norm_sqr());
     let (_, big) = pick(true)
-        .filter(|(_, v)| v.norm_sqr() > 0.0)
+        .filter(|(_, v)| v.norm_sqr() > 1e-16 * any && v.norm_sqr() > 0.0)
         .or_else(|| pick(false))
         .unwrap_or((0, c64::new(1.0, 0.0)));
     let factor = if big.norm() > 0.0 {
