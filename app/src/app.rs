@@ -667,7 +667,7 @@ impl WhirlApp {
 
     /// Unsaved changes?
     pub fn dirty(&self) -> bool {
-        self.doc != self.saved
+        !same_document(&self.doc, &self.saved)
     }
 
     /// Records an edit: `before` is the document it changed. At most 200 steps are kept.
@@ -1224,7 +1224,7 @@ impl WhirlApp {
             // Undo, redo, an open or a restore: their history is kept already, and a text
             // field still focused starts a new undo step with its next keystroke.
             self.editing = false;
-        } else if self.doc != before {
+        } else if !same_document(&self.doc, &before) {
             if !self.editing {
                 self.record(before);
             }
@@ -1663,7 +1663,15 @@ impl WhirlApp {
                         egui::Role::SpinButton,
                         "operating range to",
                     );
-                    self.operating = Some((u.to_rad_s(au), u.to_rad_s(bu)));
+                    // Taken only as a range inside what the solver accepts, from below to
+                    // above; otherwise the last good one stays, with a message.
+                    let (a, b) = (u.to_rad_s(au), u.to_rad_s(bu));
+                    if a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= 1e7 {
+                        self.operating = Some((a, b));
+                    } else {
+                        self.operating = Some(self.operating.unwrap_or((0.6 * t, 0.8 * t)));
+                        ui.colored_label(Color32::RED, "from below to, 0 to 1e7 rad/s");
+                    }
                 } else {
                     self.operating = None;
                 }
@@ -1676,7 +1684,11 @@ impl WhirlApp {
             self.settings.orders = o;
             self.resolve();
         }
-        if (top, n, modes) != old {
+        // A top speed counts as changed beyond round-off only: 1 rpm comes back from rad/s as
+        // 0.9999999999999999, which the field's range clamps to 1, and an exact comparison
+        // then re-solved (and cancelled the solve before) on every frame.
+        let moved = (top - old.0).abs() > 1e-9 * old.0.abs().max(1.0);
+        if moved || (n, modes) != (old.1, old.2) {
             let top = u.to_rad_s(top);
             let n = n.max(2);
             self.settings.speeds = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
@@ -2113,6 +2125,17 @@ impl WhirlApp {
             }
         }
     }
+}
+
+/// Whether two documents are the same model. A NaN read from a file is unequal to itself
+/// under `==`, which would make every frame an edit and the file always unsaved: where `==`
+/// says they differ, their TOML texts decide (NaN prints as `nan` in both).
+pub fn same_document(a: &Document, b: &Document) -> bool {
+    a == b
+        || matches!(
+            (toml::to_string(a), toml::to_string(b)),
+            (Ok(x), Ok(y)) if x == y
+        )
 }
 
 /// The first forward-whirling mode (what the app animates on start), else the first elastic one.

@@ -37,14 +37,27 @@ impl Editor<'_> {
     }
 
     /// A number with its unit; red with the message when the build error names it.
-    fn number(&self, ui: &mut Ui, v: &mut f64, unit: &str, path: &str, label: &str) {
+    fn number(
+        &self,
+        ui: &mut Ui,
+        v: &mut f64,
+        unit: &str,
+        path: &str,
+        label: &str,
+    ) -> egui::Response {
         let bad = self.error_at(path);
         let speed = (v.abs() * 0.005).max(1e-6);
         let shown = *v;
-        let w = keep_digits(DragValue::new(v), shown)
+        // A NaN or infinity read from a file stays as it is until the user types a number:
+        // egui's drag value would turn a NaN into infinity just by showing it.
+        let mut x = shown;
+        let w = keep_digits(DragValue::new(&mut x), shown)
             .speed(speed)
             .suffix(format!(" {unit}"));
         let r = ui.add(w);
+        if x.is_finite() || shown.is_finite() {
+            *v = x;
+        }
         let r = r.on_hover_text(format!("{label} ({path}) = {} {unit}", fmt_num(*v)));
         if let Some(msg) = bad {
             ui.painter().rect_stroke(
@@ -56,10 +69,13 @@ impl Editor<'_> {
             ui.colored_label(Color32::RED, msg);
         }
         r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::SpinButton, true, label));
+        r
     }
 
     /// An optional number, shown as `default` while it is not given; it is written into the
-    /// document only when the user changes it (showing a model must not change it).
+    /// document only when the user changes it (showing a model must not change it), or, where
+    /// the model needs it (an error at its path), when the user leaves the field: the value
+    /// shown is then the one taken, even if it is the default.
     fn optional(
         &self,
         ui: &mut Ui,
@@ -70,8 +86,9 @@ impl Editor<'_> {
         label: &str,
     ) {
         let mut x = v.unwrap_or(default);
-        self.number(ui, &mut x, unit, path, label);
-        if v.is_some() || x != default {
+        let r = self.number(ui, &mut x, unit, path, label);
+        let needed = v.is_none() && self.error_at(path).is_some();
+        if v.is_some() || x != default || (needed && (r.lost_focus() || r.drag_stopped())) {
             *v = Some(x);
         }
     }
@@ -319,7 +336,14 @@ impl Editor<'_> {
                     self.stations(ui, &base, &rotor.name, &mut rotor.stations);
                 }
                 ui.horizontal(|ui| {
-                    if ui.button("Duplicate rotor").clicked() {
+                    // An explicit-form rotor's nodes are the model's own: a copy would share
+                    // them, so it is copied in the file, not here.
+                    let explicit = rotor.stations.is_empty();
+                    if ui
+                        .add_enabled(!explicit, egui::Button::new("Duplicate rotor"))
+                        .on_disabled_hover_text("An explicit-form rotor is copied in the file.")
+                        .clicked()
+                    {
                         duplicate = Some(r);
                     }
                     if ui.button("Remove rotor").clicked() {
@@ -329,8 +353,32 @@ impl Editor<'_> {
             });
         }
         if let Some(r) = duplicate {
+            // Rotor and station names are the model's node names: the copy's are new ones.
             let mut copy = rotors[r].clone();
-            copy.name = format!("{}_copy", copy.name);
+            let unused = |taken: &dyn Fn(&str) -> bool, stem: &str| {
+                (1..)
+                    .map(|k| {
+                        if k == 1 {
+                            format!("{stem}_copy")
+                        } else {
+                            format!("{stem}_copy{k}")
+                        }
+                    })
+                    .find(|n| !taken(n))
+                    .unwrap_or_else(|| stem.to_owned())
+            };
+            copy.name = unused(&|n| rotors.iter().any(|x| x.name == n), &rotors[r].name);
+            let mut names: Vec<String> = rotors
+                .iter()
+                .flat_map(|x| x.stations.iter().filter_map(|s| s.name.clone()))
+                .collect();
+            for st in &mut copy.stations {
+                if let Some(n) = &st.name {
+                    let fresh = unused(&|m| names.iter().any(|x| x == m), n);
+                    names.push(fresh.clone());
+                    st.name = Some(fresh);
+                }
+            }
             rotors.insert(r + 1, copy);
         }
         if let Some(r) = remove {
@@ -456,6 +504,20 @@ impl Editor<'_> {
             let mut copy = stations[i].clone();
             copy.name = Some(unused_name(stations, rotor, &stations[i]));
             let next_z = stations.get(i + 1).map(|n| n.z);
+            // A copy of the last station becomes the last; the station it copies now starts
+            // an element to it, which needs a section: the one of the element before it.
+            if next_z.is_none() && stations[i].od.is_none() {
+                let before = i.checked_sub(1).map(|p| stations[p].clone());
+                let s = &mut stations[i];
+                s.od = Some(
+                    before
+                        .as_ref()
+                        .and_then(|p| p.od_end.or(p.od))
+                        .unwrap_or(0.05),
+                );
+                s.id = before.as_ref().map_or(0.0, |p| p.id_end.unwrap_or(p.id));
+                s.material = before.and_then(|p| p.material);
+            }
             copy.z = match next_z {
                 Some(z) => 0.5 * (copy.z + z),
                 None => copy.z + 0.1,
@@ -553,7 +615,9 @@ impl Editor<'_> {
 
     fn coef(&self, ui: &mut Ui, c: &mut Coef, unit: &str, path: &str, label: &str) {
         match c {
-            Coef::Constant(v) => self.number(ui, v, unit, path, label),
+            Coef::Constant(v) => {
+                self.number(ui, v, unit, path, label);
+            }
             Coef::Table(vs) => {
                 ui.vertical(|ui| {
                     for (k, v) in vs.iter_mut().enumerate() {
@@ -769,7 +833,9 @@ impl Editor<'_> {
                 self.number(ui, &mut m.e, "Pa", &format!("{p}.E"), &format!("{name} E"));
                 // A material gives ν or G, never both: the one it gives is the one edited.
                 match &mut m.g {
-                    Some(g) => self.number(ui, g, "Pa", &format!("{p}.G"), &format!("{name} G")),
+                    Some(g) => {
+                        self.number(ui, g, "Pa", &format!("{p}.G"), &format!("{name} G"));
+                    }
                     None => self.optional(
                         ui,
                         &mut m.nu,

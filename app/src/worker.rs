@@ -878,7 +878,20 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
         control: Some(control),
         ..CampbellOptions::default()
     };
-    let campbell = match analysis::campbell(&model, &system, &settings.speeds, &opts) {
+    let mut result = analysis::campbell(&model, &system, &settings.speeds, &opts);
+    // Where the sparse solver's shifted matrix is singular (a DOF that only the dense QZ,
+    // which needs no shift, can take: a bearing stiffness edited to 0 on a one-node rotor),
+    // a model small enough for the dense solver is swept by it.
+    if matches!(&result, Err(CampbellError::Solve(_)))
+        && system.dofs.n() <= analysis::AUTO_SPARSE_DOFS
+    {
+        let dense = CampbellOptions {
+            method: Method::Dense,
+            ..opts.clone()
+        };
+        result = analysis::campbell(&model, &system, &settings.speeds, &dense);
+    }
+    let campbell = match result {
         Ok(c) => c,
         Err(CampbellError::Cancelled) => {
             return Reply::Failed {

@@ -1037,6 +1037,77 @@ fn showing_the_editor_never_changes_the_model_and_leaving_a_field_keeps_its_digi
 }
 
 #[test]
+fn editor_edits_that_used_to_leave_a_model_that_cannot_be_fixed_from_the_editor() {
+    // Duplicating the last station: the station copied now starts an element to the copy,
+    // and takes the section of the element before it (it had none: "needs od").
+    let mut h = harness(solved(4000.0));
+    settle(&mut h);
+    let last = h
+        .get_all_by_label("dup")
+        .max_by(|a, b| a.rect().top().total_cmp(&b.rect().top()))
+        .expect("station rows have dup buttons")
+        .rect()
+        .center();
+    click(&mut h, last);
+    settle(&mut h);
+    let a = h.state();
+    assert_eq!(a.doc.rotors[0].stations.len(), 8);
+    assert!(a.model_error.is_none(), "{:?}", a.model_error);
+    assert_eq!(a.doc.rotors[0].stations[6].od, Some(0.05));
+    // Duplicating a rotor gives its stations new names (they are node names).
+    h.get_by_label("Duplicate rotor").click();
+    settle(&mut h);
+    let a = h.state();
+    assert_eq!(a.doc.rotors.len(), 2);
+    assert!(a.model_error.is_none(), "{:?}", a.model_error);
+}
+
+#[test]
+fn the_lowest_top_speed_is_solved_once_not_on_every_frame() {
+    let mut h = harness(solved(4000.0));
+    settle(&mut h);
+    // 1 rpm comes back from rad/s as 0.9999999999999999, which the field clamped to 1 and
+    // took for a new edit on every frame, cancelling each sweep before it was done.
+    h.get_by_label("top speed").set_value_accesskit(1.0);
+    settle(&mut h);
+    h.run_steps(5);
+    h.state_mut().wait_for_solver(SOLVE);
+    h.run_steps(2);
+    let a = h.state();
+    let top = a
+        .sweep
+        .as_ref()
+        .expect("a sweep")
+        .settings
+        .speeds
+        .last()
+        .copied();
+    let want = SpeedUnit::Rpm.to_rad_s(1.0);
+    assert!(
+        top.is_some_and(|t| (t - want).abs() < 1e-12),
+        "the shown sweep goes to {top:?} rad/s, not 1 rpm"
+    );
+    assert!(!a.solving(), "still solving after the sweep came back");
+}
+
+#[test]
+fn a_nan_read_from_a_file_stays_as_the_file_says() {
+    let text = whirl::cli::DEFAULT_MODEL.replacen("kxx = 1e6", "kxx = nan", 1);
+    assert_ne!(text, whirl::cli::DEFAULT_MODEL, "the model has kxx = 1e6");
+    let doc = whirl_solver::model::parse_document(&text, "nan.toml").expect("parses");
+    let mut app = WhirlApp::new(doc, None, Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    let a = h.state();
+    // Showing the editor turned it into +inf before, a new edit on every frame.
+    assert!(kxx(a).is_nan(), "kxx is {}", kxx(a));
+    assert!(!a.dirty(), "showing the model changed it");
+    let e = a.model_error.as_ref().expect("a NaN stiffness is an error");
+    assert!(e.to_string().contains("NaN"), "{e}");
+}
+
+#[test]
 fn duplicating_a_station_keeps_the_bearings_on_their_stations() {
     let doc = whirl_solver::model::parse_document(PLAIN_MODEL, "plain.toml").expect("parses");
     let mut app = WhirlApp::new(doc, None, Arc::new(|| {}));

@@ -25,7 +25,9 @@ pub enum EigenError {
     #[error("the eigenvalue iteration did not converge")]
     NoConvergence,
     /// The shifted matrix could not be factorised (the shift is an eigenvalue).
-    #[error("the shifted system matrix is singular; try another shift")]
+    #[error(
+        "the shifted system matrix is singular: a degree of freedom with no stiffness, damping or mass to hold it? (the dense solver, --method dense, needs no shift)"
+    )]
     Singular,
     /// The problem is larger than the dense path accepts.
     #[error(
