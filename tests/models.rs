@@ -29,6 +29,38 @@ fn every_shipped_model_solves_with_small_residuals() {
     }
 }
 
+/// A mode shape is scaled to its largest translation, and a torsional mode's, whose
+/// translations are round-off, to its twist: its largest component is 1 and its translations
+/// stay round-off (scaled by their own largest, the rigid twist of 5.9.1 became 1e17 and the
+/// 3D view drew the round-off as a bent shaft).
+#[test]
+fn a_torsional_mode_is_scaled_by_its_twist() {
+    let (_, model, system) = load("friswell_5_9_1");
+    let modes = modes_at(&model, &system, 4000.0 * RPM);
+    let tr: Vec<&Mode> = modes
+        .modes
+        .iter()
+        .filter(|m| m.whirl.as_str() == "TR")
+        .collect();
+    assert!(tr.len() >= 2, "a rigid and an elastic torsional mode");
+    for m in tr {
+        let big = m
+            .shape
+            .iter()
+            .flatten()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        let trans = m
+            .shape
+            .iter()
+            .flat_map(|s| &s[..3])
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        assert!((big - 1.0).abs() < 1e-12, "largest component {big}");
+        assert!(trans < 1e-8, "translations {trans:.2e} of a torsional mode");
+    }
+}
+
 fn lambdas(modes: &[&Mode]) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = modes.iter().map(|m| (m.lambda.im, m.lambda.re)).collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -1163,6 +1163,39 @@ mod tests {
     /// the sweep is answered, so that they do not take half the machine from it. With a slow
     /// sweep (300 ms of delay) the quick extras of the built-in model would otherwise come
     /// back first.
+    /// A bearing stiffness edited to 0 on the one-node Jeffcott rotor makes the sparse
+    /// solver's shifted matrix singular; the sweep then comes from the dense solver instead of
+    /// an error the editor cannot act on. Its 1X crossing is the y direction's, near
+    /// √(k_yy/m) = 316.2 rad/s (within 3 %: the damping, ζ ≈ 0.03 outside and the internal
+    /// damping, moves it).
+    #[test]
+    fn a_sweep_the_sparse_solver_cannot_shift_is_solved_dense() {
+        let text = include_str!("../../assets/models/jeffcott_internal_damping.toml").replacen(
+            "kxx = 1e6",
+            "kxx = 0.0",
+            1,
+        );
+        let doc = parse_document(&text, "jeffcott.toml").unwrap();
+        let settings = Settings {
+            speeds: (0..=20).map(|i| 30.0 * i as f64).collect(),
+            ..Settings::default()
+        };
+        match sweep(1, &doc, settings, SweepControl::default()) {
+            Reply::Sweep(s) => {
+                assert!(!s.campbell.curves.is_empty());
+                assert!(
+                    s.crossings
+                        .iter()
+                        .any(|c| (c.speed - 1e5f64.sqrt()).abs() < 0.03 * 1e5f64.sqrt()),
+                    "{:?}",
+                    s.crossings
+                );
+            }
+            Reply::Failed { message, .. } => panic!("{message}"),
+            _ => panic!("not a sweep"),
+        }
+    }
+
     #[cfg(not(target_arch = "wasm32"))]
     #[test]
     fn extras_wait_for_the_sweep() {

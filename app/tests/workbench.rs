@@ -1091,6 +1091,21 @@ fn the_lowest_top_speed_is_solved_once_not_on_every_frame() {
 }
 
 #[test]
+fn the_first_forward_mode_may_be_partly_forward() {
+    // On the flexible pedestals no mode at 4000 rpm whirls forward at every node: the first
+    // forward one is partly forward (FP, 86.9 rad/s), not the partly backward mode below it.
+    let app = solved_model("flexible_pedestals.toml");
+    let modes = &app.modes.as_ref().expect("modes").modes.modes;
+    let m = &modes[whirl::app::first_forward(modes)];
+    assert_eq!(m.whirl.as_str(), "FP", "{} at {} rad/s", m.whirl, m.wd);
+    assert!(
+        modes
+            .iter()
+            .all(|m| m.whirl.as_str() != "FW" || m.wd > 600.0)
+    );
+}
+
+#[test]
 fn a_nan_read_from_a_file_stays_as_the_file_says() {
     let text = whirl::cli::DEFAULT_MODEL.replacen("kxx = 1e6", "kxx = nan", 1);
     assert_ne!(text, whirl::cli::DEFAULT_MODEL, "the model has kxx = 1e6");
