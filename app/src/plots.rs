@@ -1063,22 +1063,23 @@ pub fn bode(
     let top = Rect::from_min_max(rect.min, pos2(rect.right(), rect.center().y));
     let bottom = Rect::from_min_max(pos2(rect.left(), rect.center().y), rect.max);
     let amax = amp.iter().copied().fold(0.0, f64::max).max(1e-30);
-    // Micrometres read better than metres.
+    let (k, lu) = length_unit(amax);
     let ax = Axes {
         rect: plot_area(top),
         x: (x0, x1),
-        y: (0.0, 1.1 * amax * 1e6),
+        y: (0.0, 1.1 * amax * k),
     };
     ax.frame(
         ui,
         &format!("Unbalance response at {name}{}", linear_only(&sweep.model)),
         "",
-        "amplitude (µm)",
+        &format!("amplitude ({lu})"),
     );
+    // A little beyond ±180°: a lag of half a turn is drawn inside the frame, not on its line.
     let px = Axes {
         rect: plot_area(bottom),
         x: (x0, x1),
-        y: (-180.0, 180.0),
+        y: (-195.0, 195.0),
     };
     px.frame(
         ui,
@@ -1095,12 +1096,12 @@ pub fn bode(
         );
         p.line_segment(
             [
-                ax.to_screen(s0, amp[i - 1] * 1e6),
-                ax.to_screen(s1, amp[i] * 1e6),
+                ax.to_screen(s0, amp[i - 1] * k),
+                ax.to_screen(s1, amp[i] * k),
             ],
             Stroke::new(2.0, blue),
         );
-        let (d0, d1) = (phase[i - 1].to_degrees(), phase[i].to_degrees());
+        let (d0, d1) = (lag_degrees(phase[i - 1]), lag_degrees(phase[i]));
         if (d1 - d0).abs() < 180.0 {
             p.line_segment(
                 [px.to_screen(s0, d0), px.to_screen(s1, d1)],
@@ -1123,7 +1124,7 @@ pub fn bode(
         let shown = if pk.unbounded {
             y_top
         } else {
-            pk.amplitude * 1e6
+            pk.amplitude * k
         };
         let at = ax.to_screen(unit.from_rad_s(pk.speed), shown);
         p.circle_stroke(at, 5.0, Stroke::new(1.5, Color32::BLACK));
@@ -1151,7 +1152,7 @@ pub fn bode(
             continue;
         }
         let (a, b) = pk.half_power;
-        let y = pk.amplitude * 1e6 / std::f64::consts::SQRT_2;
+        let y = pk.amplitude * k / std::f64::consts::SQRT_2;
         p.line_segment(
             [
                 ax.to_screen(unit.from_rad_s(a), y),
@@ -1166,11 +1167,11 @@ pub fn bode(
         let (x, _) = ax.from_screen(h);
         let i = nearest_index(&resp.axis, unit.to_rad_s(x));
         response.on_hover_text_at_pointer(format!(
-            "{:.1} {}: {:.3} µm, {:.1}°",
+            "{:.1} {}: {} {lu}, {:.1}°",
             unit.from_rad_s(resp.axis[i]),
             unit_label(unit),
-            amp[i] * 1e6,
-            phase[i].to_degrees()
+            significant(amp[i] * k, 4),
+            lag_degrees(phase[i])
         ));
     }
     rect
@@ -1219,7 +1220,9 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         return;
     };
     let (amp, phase) = resp.probe(probe);
-    let amax = amp.iter().copied().fold(0.0, f64::max).max(1e-30) * 1e6 * 1.1;
+    let peak = amp.iter().copied().fold(0.0, f64::max).max(1e-30);
+    let (k, lu) = length_unit(peak);
+    let amax = peak * k * 1.1;
     let area = plot_area(rect);
     let side = area.width().min(area.height());
     let sq = Rect::from_center_size(area.center(), vec2(side, side));
@@ -1238,7 +1241,7 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
         format!(
-            "Polar plot at {name} (µm; points labelled in {}){}",
+            "Polar plot at {name} ({lu}; points labelled in {}){}",
             unit_label(unit),
             linear_only(&sweep.model)
         ),
@@ -1276,7 +1279,7 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
     let pts: Vec<Pos2> = amp
         .iter()
         .zip(&phase)
-        .map(|(a, ph)| ax.to_screen(a * 1e6 * ph.cos(), a * 1e6 * ph.sin()))
+        .map(|(a, ph)| ax.to_screen(a * k * ph.cos(), a * k * ph.sin()))
         .collect();
     for (i, w) in pts.windows(2).enumerate() {
         let t = i as f32 / pts.len().max(2) as f32;
@@ -1333,14 +1336,15 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit, phase: f6
         .map(|&(r, n)| major(r, n))
         .fold(0.0, f64::max)
         .max(1e-30);
+    let (ks, lu) = length_unit(rmax);
     p.text(
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
         format!(
-            "Unbalance orbits at {:.0} {} (common scale: the grey circle is {} µm){}",
+            "Unbalance orbits at {:.0} {} (common scale: the grey circle is {} {lu}){}",
             unit.from_rad_s(resp.axis[i]),
             unit_label(unit),
-            significant(rmax * 1e6, 3),
+            significant(rmax * ks, 3),
             linear_only(model)
         ),
         FontId::proportional(14.0),
@@ -1405,9 +1409,9 @@ pub fn orbits(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit, phase: f6
             c + vec2(0.0, radius + 2.0),
             Align2::CENTER_TOP,
             format!(
-                "{} · {} µm",
+                "{} · {} {lu}",
                 model.nodes[n].name,
-                significant(major(r, n) * 1e6, 3)
+                significant(major(r, n) * ks, 3)
             ),
             FontId::proportional(10.0),
             Color32::from_gray(40),
@@ -1432,6 +1436,24 @@ fn linear_only(model: &whirl_solver::model::FeModel) -> &'static str {
     } else {
         ""
     }
+}
+
+/// The factor from metres and the name of the unit a displacement of largest size `max` (m)
+/// reads best in: µm below 1 mm, mm from there (a 60 000 µm axis reads as 60 mm).
+pub fn length_unit(max: f64) -> (f64, &'static str) {
+    if max < 1e-3 {
+        (1e6, "µm")
+    } else {
+        (1e3, "mm")
+    }
+}
+
+/// A phase in degrees in [−180°, 180°), so that a phase lag of exactly half a turn (an
+/// undamped rotor above its critical speed) reads −180°, below the axis's zero like the lags of
+/// damped rotors, not +180° on the top frame line.
+fn lag_degrees(phase: f64) -> f64 {
+    let d = phase.to_degrees();
+    if d >= 180.0 - 1e-9 { d - 360.0 } else { d }
 }
 
 /// `x` with `digits` significant figures in fixed notation (no exponent), without a minus
@@ -1480,6 +1502,7 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         .copied()
         .fold(0.0, f64::max)
         .max(1e-300);
+    let (k, lu) = length_unit(amax);
     for (i, row) in amps.iter().enumerate() {
         for (j, a) in row.iter().enumerate() {
             // Half a pixel more each way: no seams between cells.
@@ -1523,13 +1546,13 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     p.text(
         bar.left_top() - vec2(0.0, 4.0),
         Align2::LEFT_BOTTOM,
-        "µm",
+        lu,
         font.clone(),
         Color32::from_gray(40),
     );
     let ticks: Vec<(f32, String)> = [1.0f32, 0.5, 0.0]
         .iter()
-        .map(|&t| (t, fmt_tick(amax * 1e6 * (t * t) as f64)))
+        .map(|&t| (t, fmt_tick(amax * k * (t * t) as f64)))
         .collect();
     colour_bar(&p, bar, &ticks, &font, Color32::from_gray(40));
     if let Some(h) = response.hover_pos()
@@ -1539,18 +1562,18 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         let nearest = |values: &[f64], v: f64| {
             (0..values.len())
                 .min_by(|&a, &b| {
-                    let d = |k: usize| (unit.from_rad_s(values[k]) - v).abs();
+                    let d = |m: usize| (unit.from_rad_s(values[m]) - v).abs();
                     d(a).total_cmp(&d(b))
                 })
                 .unwrap_or(0)
         };
         let (i, j) = (nearest(speeds, sx), nearest(freqs, fy));
         response.on_hover_text_at_pointer(format!(
-            "{:.0} {} · {:.1} {fu}: {:.3} µm",
+            "{:.0} {} · {:.1} {fu}: {} {lu}",
             unit.from_rad_s(speeds[i]),
             unit_label(unit),
             unit.from_rad_s(freqs[j]),
-            amps[i][j] * 1e6
+            significant(amps[i][j] * k, 4)
         ));
     }
 }
@@ -1600,12 +1623,13 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         no_unbalance(ui, rect);
         return;
     }
-    let amax = ex
+    let peak = ex
         .history
         .iter()
         .fold(0.0f64, |m, x| m.max(x.abs()))
-        .max(1e-30)
-        * 1e6;
+        .max(1e-30);
+    let (k, lu) = length_unit(peak);
+    let amax = peak * k;
     let ax = Axes {
         rect: plot_area(rect),
         x: (0.0, *ex.t.last().expect("two")),
@@ -1618,7 +1642,7 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         ui,
         &format!("Run-up at {name}"),
         "time (s)",
-        "displacement (µm)",
+        &format!("displacement ({lu})"),
     );
     let p = ui.painter_at(ax.rect);
     let cols = ax.rect.width().max(1.0) as usize;
@@ -1626,7 +1650,7 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let blue = palette::egui(palette::FORWARD);
     let trace: Vec<Pos2> = decimated(&ex.t, &ex.history, per)
         .into_iter()
-        .map(|(t, x)| ax.to_screen(t, x * 1e6))
+        .map(|(t, x)| ax.to_screen(t, x * k))
         .collect();
     p.add(Shape::line(trace, Stroke::new(1.0, blue)));
     let smax = ex
@@ -1711,7 +1735,9 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         .copied()
         .unwrap_or(1.0)
         .max(x0 + 1e-9);
-    let amax = au.iter().chain(ad).copied().fold(0.0, f64::max).max(1e-30) * 1e6;
+    let peak = au.iter().chain(ad).copied().fold(0.0, f64::max).max(1e-30);
+    let (k, lu) = length_unit(peak);
+    let amax = peak * k;
     let ax = Axes {
         rect: plot_area(rect),
         x: (unit.from_rad_s(x0), unit.from_rad_s(x1)),
@@ -1724,7 +1750,7 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         ui,
         &format!("Harmonic balance at {name}: up (blue), down (orange)"),
         &format!("Speed ({})", unit_label(unit)),
-        "amplitude (µm)",
+        &format!("amplitude ({lu})"),
     );
     let p = ui.painter_at(ax.rect);
     for (s, a, c, w) in [
@@ -1734,7 +1760,7 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         let pts: Vec<Pos2> = s
             .iter()
             .zip(a)
-            .map(|(s, a)| ax.to_screen(unit.from_rad_s(*s), a * 1e6))
+            .map(|(s, a)| ax.to_screen(unit.from_rad_s(*s), a * k))
             .collect();
         p.add(Shape::line(pts, Stroke::new(w, c)));
     }
@@ -1800,12 +1826,7 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
         );
         return;
     }
-    // Displacements in µm when the response is small enough to read that way.
-    let (scale, label) = if amax < 1e-3 {
-        (1e6, "µm")
-    } else {
-        (1e3, "mm")
-    };
+    let (scale, label) = length_unit(amax);
     let pad = (z1 - z0).max(1e-6) * 0.03;
     let ax = Axes {
         rect: plot_area(rect),
@@ -1983,6 +2004,17 @@ mod tests {
         let bottom = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 0);
         let next = waterfall_cell(&ax, unit, &speeds, &freqs, 0, 1);
         assert!((bottom.top() - next.bottom()).abs() < 1e-3);
+    }
+
+    /// Displacements switch from µm to mm at 1 mm; a half-turn lag reads −180°.
+    #[test]
+    fn length_units_and_phase_lags() {
+        assert_eq!(length_unit(9.99e-4), (1e6, "µm"));
+        assert_eq!(length_unit(0.06), (1e3, "mm"));
+        assert_eq!(lag_degrees(std::f64::consts::PI), -180.0);
+        assert_eq!(lag_degrees(-std::f64::consts::PI), -180.0);
+        assert!((lag_degrees(-0.5) + 0.5f64.to_degrees()).abs() < 1e-12);
+        assert!((lag_degrees(3.0) - 3.0f64.to_degrees()).abs() < 1e-12);
     }
 
     /// Significant figures in fixed notation.

@@ -42,6 +42,8 @@ pub mod palette {
     pub const STATOR: [f32; 4] = [0.55, 0.45, 0.40, 1.0];
     /// Undeformed ghost, spin axis, node markers.
     pub const GHOST: [f32; 4] = [0.55, 0.55, 0.60, 1.0];
+    /// The twist spokes of a torsional mode.
+    pub const TWIST: [f32; 4] = [0.15, 0.15, 0.20, 1.0];
 
     /// As an egui colour.
     pub fn egui(c: [f32; 4]) -> egui::Color32 {
@@ -290,6 +292,29 @@ pub fn build(model: &FeModel, mode: Option<&Mode>, opts: &SceneOptions) -> Mesh 
         }
     }
 
+    // A torsional mode moves nothing sideways: its twist is drawn as a spoke at every rotor
+    // node, turned about the spin axis by the node's angle (the largest, 1 in the mode's
+    // scaling, as π times the amplitude scale: 22° at the default 0.12), beside its ghost.
+    if let Some(m) = mode
+        && m.whirl == whirl_solver::analysis::Whirl::Tr
+        && m.shape.len() == n
+    {
+        let scale = std::f32::consts::PI / length;
+        for r in &model.rotors {
+            let e = v3(r.frame.e).normalize_or_zero();
+            let (u, w) = perpendicular(e);
+            for &i in &r.nodes {
+                let reach = journal_radius(model, i).max(0.01 * length) * 2.5;
+                let theta = rot[i].dot(e) * scale;
+                let dir = u * theta.cos() + w * theta.sin();
+                mesh.line(pos[i], pos[i] + dir * reach, palette::TWIST);
+                if opts.ghost {
+                    mesh.line(pos[i], pos[i] + u * reach, palette::GHOST);
+                }
+            }
+        }
+    }
+
     // Bearings: a ring around the journal and a pedestal down to ground (or a link to the
     // node they connect to).
     for b in &model.bearings {
@@ -385,4 +410,61 @@ fn journal_radius(model: &FeModel, node: usize) -> f32 {
         .filter(|s| s.nodes.contains(&node))
         .map(|s| s.od[0].max(s.od[1]) as f32 / 2.0)
         .fold(0.0, f32::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use whirl_solver::analysis::{ModeOptions, Whirl, modes};
+    use whirl_solver::assembly::System;
+
+    /// A torsional mode draws one twist spoke per rotor node, turned about the spin axis by
+    /// π × amplitude at the node of largest twist (the mode's scaling makes that twist 1);
+    /// a lateral mode draws none.
+    #[test]
+    fn a_torsional_mode_draws_its_twist() {
+        let doc = whirl_solver::model::parse_document(crate::cli::DEFAULT_MODEL, "built-in")
+            .expect("parses");
+        let model = FeModel::from_document(&doc).expect("builds");
+        let system = System::assemble(&model);
+        let ms = modes(&model, &system, 400.0, &ModeOptions::default()).expect("modes");
+        let tr = ms
+            .modes
+            .iter()
+            .find(|m| m.whirl == Whirl::Tr && !m.rigid_body && m.wd > 1.0)
+            .expect("an elastic torsional mode");
+        let fw = ms
+            .modes
+            .iter()
+            .find(|m| m.whirl == Whirl::Fw)
+            .expect("a forward mode");
+        let opts = SceneOptions {
+            ghost: false,
+            ..SceneOptions::default()
+        };
+        let spokes = |mesh: &Mesh| -> Vec<(Vec3, Vec3)> {
+            mesh.lines
+                .chunks(2)
+                .filter(|l| l[0].color == palette::TWIST)
+                .map(|l| (Vec3::from(l[0].pos), Vec3::from(l[1].pos)))
+                .collect()
+        };
+        assert!(spokes(&build(&model, Some(fw), &opts)).is_empty());
+        let twisted = spokes(&build(&model, Some(tr), &opts));
+        let nodes = model.rotors[0].nodes.len();
+        assert_eq!(twisted.len(), nodes);
+        // At phase 0 each spoke is turned by π·amplitude·Re(twist) from the first
+        // perpendicular of the spin axis; the largest turn is that of the unit twist.
+        let e = v3(model.rotors[0].frame.e).normalize();
+        let (u, w) = perpendicular(e);
+        let largest = twisted
+            .iter()
+            .map(|(a, b)| {
+                let d = (*b - *a).normalize();
+                d.dot(w).atan2(d.dot(u)).abs()
+            })
+            .fold(0.0f32, f32::max);
+        let want = std::f32::consts::PI * opts.amplitude as f32;
+        assert!((largest - want).abs() < 1e-3, "{largest} rad, want {want}");
+    }
 }
