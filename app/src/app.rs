@@ -1664,14 +1664,14 @@ impl WhirlApp {
                         "operating range to",
                     );
                     // Taken only as a range inside what the solver accepts, from below to
-                    // above; otherwise the last good one stays, with a message.
+                    // above; otherwise the last good one stays (and the fields show it again).
                     let (a, b) = (u.to_rad_s(au), u.to_rad_s(bu));
-                    if a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= 1e7 {
-                        self.operating = Some((a, b));
+                    let ok = a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= 1e7;
+                    self.operating = Some(if ok {
+                        (a, b)
                     } else {
-                        self.operating = Some(self.operating.unwrap_or((0.6 * t, 0.8 * t)));
-                        ui.colored_label(Color32::RED, "from below to, 0 to 1e7 rad/s");
-                    }
+                        (u.to_rad_s(a0), u.to_rad_s(b0))
+                    });
                 } else {
                     self.operating = None;
                 }

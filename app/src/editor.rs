@@ -355,26 +355,14 @@ impl Editor<'_> {
         if let Some(r) = duplicate {
             // Rotor and station names are the model's node names: the copy's are new ones.
             let mut copy = rotors[r].clone();
-            let unused = |taken: &dyn Fn(&str) -> bool, stem: &str| {
-                (1..)
-                    .map(|k| {
-                        if k == 1 {
-                            format!("{stem}_copy")
-                        } else {
-                            format!("{stem}_copy{k}")
-                        }
-                    })
-                    .find(|n| !taken(n))
-                    .unwrap_or_else(|| stem.to_owned())
-            };
-            copy.name = unused(&|n| rotors.iter().any(|x| x.name == n), &rotors[r].name);
+            copy.name = fresh_name(&rotors[r].name, |n| rotors.iter().any(|x| x.name == n));
             let mut names: Vec<String> = rotors
                 .iter()
                 .flat_map(|x| x.stations.iter().filter_map(|s| s.name.clone()))
                 .collect();
             for st in &mut copy.stations {
                 if let Some(n) = &st.name {
-                    let fresh = unused(&|m| names.iter().any(|x| x == m), n);
+                    let fresh = fresh_name(n, |m| names.iter().any(|x| x == m));
                     names.push(fresh.clone());
                     st.name = Some(fresh);
                 }
@@ -943,10 +931,17 @@ pub fn keep_digits(w: DragValue<'_>, shown: f64) -> DragValue<'_> {
 /// A station name no station of the rotor has: the copied station's name with a suffix.
 fn unused_name(stations: &[StationSpec], rotor: &str, of: &StationSpec) -> String {
     let stem = of.name.clone().unwrap_or_else(|| rotor.to_owned());
+    fresh_name(&stem, |n| {
+        stations.iter().any(|s| s.name.as_deref() == Some(n))
+    })
+}
+
+/// `stem` with the first suffix `_1`, `_2`, … that `taken` does not hold.
+fn fresh_name(stem: &str, taken: impl Fn(&str) -> bool) -> String {
     (1..)
         .map(|k| format!("{stem}_{k}"))
-        .find(|n| stations.iter().all(|s| s.name.as_deref() != Some(n)))
-        .unwrap_or(stem)
+        .find(|n| !taken(n))
+        .unwrap_or_else(|| stem.to_owned())
 }
 
 /// A number as an engineer reads it: 4 significant figures, exponent when large or small.

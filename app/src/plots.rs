@@ -486,7 +486,6 @@ fn onset_marker(p: &egui::Painter, pt: Pos2) {
     ));
 }
 
-/// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
 /// A marker of the Campbell diagram.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Marker {
@@ -598,6 +597,7 @@ fn crossing_tooltip(sweep: &Sweep, k: usize, u: SpeedUnit) -> String {
     )
 }
 
+/// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
 fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
     let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
     let others: Vec<String> = units
@@ -1202,10 +1202,19 @@ fn response_at<'a>(
 }
 
 fn no_unbalance(ui: &Ui, rect: Rect) {
+    centred_message(
+        ui,
+        rect,
+        "The model has no unbalance: add one in the editor (Unbalances).",
+    );
+}
+
+/// Why a view has nothing to draw, in the middle of its rect.
+fn centred_message(ui: &Ui, rect: Rect, text: &str) {
     ui.painter().text(
         rect.center(),
         Align2::CENTER_CENTER,
-        "The model has no unbalance: add one in the editor (Unbalances).",
+        text,
         FontId::proportional(13.0),
         Color32::from_gray(60),
     );
@@ -1559,15 +1568,10 @@ pub fn waterfall(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         && ax.rect.contains(h)
     {
         let (sx, fy) = ax.from_screen(h);
-        let nearest = |values: &[f64], v: f64| {
-            (0..values.len())
-                .min_by(|&a, &b| {
-                    let d = |m: usize| (unit.from_rad_s(values[m]) - v).abs();
-                    d(a).total_cmp(&d(b))
-                })
-                .unwrap_or(0)
-        };
-        let (i, j) = (nearest(speeds, sx), nearest(freqs, fy));
+        let (i, j) = (
+            nearest_index(speeds, unit.to_rad_s(sx)),
+            nearest_index(freqs, unit.to_rad_s(fy)),
+        );
         response.on_hover_text_at_pointer(format!(
             "{:.0} {} · {:.1} {fu}: {} {lu}",
             unit.from_rad_s(speeds[i]),
@@ -1811,19 +1815,15 @@ pub fn shape(ui: &mut Ui, sweep: &Sweep, speed: f64, unit: SpeedUnit) {
     // unbalance force m·r·Ω² is zero (what is left is round-off).
     let message = if z1 - z0 <= 0.0 {
         Some("A single-station rotor has no deflected shape along it: see the Orbits tab.")
-    } else if resp.axis[i] == 0.0 || amax.is_nan() || amax <= 0.0 {
-        Some("No response at this speed: the unbalance force m·r·Ω² is zero at rest.")
+    } else if resp.axis[i] == 0.0 {
+        Some("No response at rest: the unbalance force m·r·Ω² is zero there.")
+    } else if amax.is_nan() || amax <= 0.0 {
+        Some("No response at this speed.")
     } else {
         None
     };
     if let Some(text) = message {
-        ui.painter().text(
-            rect.center(),
-            Align2::CENTER_CENTER,
-            text,
-            FontId::proportional(13.0),
-            Color32::from_gray(60),
-        );
+        centred_message(ui, rect, text);
         return;
     }
     let (scale, label) = length_unit(amax);

@@ -879,11 +879,15 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
         ..CampbellOptions::default()
     };
     let mut result = analysis::campbell(&model, &system, &settings.speeds, &opts);
-    // Where the sparse solver's shifted matrix is singular (a DOF that only the dense QZ,
-    // which needs no shift, can take: a bearing stiffness edited to 0 on a one-node rotor),
-    // a model small enough for the dense solver is swept by it.
-    if matches!(&result, Err(CampbellError::Solve(_)))
-        && system.dofs.n() <= analysis::AUTO_SPARSE_DOFS
+    // Where the sparse eigensolver fails (its shifted matrix singular, as with a bearing
+    // stiffness edited to 0 on a one-node rotor, or no convergence), a model small enough for
+    // the dense QZ, which needs no shift, is swept by it.
+    if matches!(
+        &result,
+        Err(CampbellError::Solve(
+            whirl_solver::analysis::SolveError::Eigen(_)
+        ))
+    ) && system.dofs.n() <= analysis::AUTO_SPARSE_DOFS
     {
         let dense = CampbellOptions {
             method: Method::Dense,

@@ -754,19 +754,19 @@ fn every_campbell_marker_sits_on_a_curve_where_it_crosses_its_order_line() {
             assert!(cs.zeta.is_finite());
         }
     }
-    // The lightly damped roots are all on the curves; the root at 533.5 rad/s (5095 rpm, FW,
-    // ζ 0.85), where no curve crosses 1X, is not.
+    // The lightly damped roots are all on the curves (they agree with the crossings to
+    // O(ζ²)); what is off them is heavily damped, and there is some on this model.
     let off = off_curve_criticals(&sweep);
     for (i, cs) in sweep.criticals.iter().enumerate() {
         if cs.zeta.abs() < 0.1 && cs.speed < 0.98 * sweep.settings.speeds.last().unwrap() {
             assert!(!off.contains(&i), "{cs:?} is off the curves");
         }
     }
-    assert!(
-        off.iter()
-            .any(|&i| (sweep.criticals[i].speed - 533.53).abs() < 0.5),
-        "{off:?}"
-    );
+    assert!(!off.is_empty(), "no root off the curves");
+    for &i in &off {
+        let cs = &sweep.criticals[i];
+        assert!(cs.zeta > 0.1, "{cs:?} is off the curves but lightly damped");
+    }
 }
 
 #[test]
@@ -1036,18 +1036,33 @@ fn showing_the_editor_never_changes_the_model_and_leaving_a_field_keeps_its_digi
     settle(&mut h);
 }
 
+enum Extreme {
+    First,
+    Last,
+}
+
+/// The centre of the first or last station row's "dup" button.
+fn dup_button(h: &Harness<'_, WhirlApp>, which: Extreme) -> Pos2 {
+    let all = h.get_all_by_label("dup");
+    let by_top = |a: &egui_kittest::Node<'_>, b: &egui_kittest::Node<'_>| {
+        a.rect().top().total_cmp(&b.rect().top())
+    };
+    match which {
+        Extreme::First => all.min_by(by_top),
+        Extreme::Last => all.max_by(by_top),
+    }
+    .expect("station rows have dup buttons")
+    .rect()
+    .center()
+}
+
 #[test]
 fn editor_edits_that_used_to_leave_a_model_that_cannot_be_fixed_from_the_editor() {
     // Duplicating the last station: the station copied now starts an element to the copy,
     // and takes the section of the element before it (it had none: "needs od").
     let mut h = harness(solved(4000.0));
     settle(&mut h);
-    let last = h
-        .get_all_by_label("dup")
-        .max_by(|a, b| a.rect().top().total_cmp(&b.rect().top()))
-        .expect("station rows have dup buttons")
-        .rect()
-        .center();
+    let last = dup_button(&h, Extreme::Last);
     click(&mut h, last);
     settle(&mut h);
     let a = h.state();
@@ -1092,17 +1107,23 @@ fn the_lowest_top_speed_is_solved_once_not_on_every_frame() {
 
 #[test]
 fn the_first_forward_mode_may_be_partly_forward() {
-    // On the flexible pedestals no mode at 4000 rpm whirls forward at every node: the first
-    // forward one is partly forward (FP, 86.9 rad/s), not the partly backward mode below it.
+    // On the flexible pedestals the lowest modes at 4000 rpm whirl partly backward and partly
+    // forward: the first forward one is the lowest FW or FP mode, not the BP mode below it
+    // (where a picker that knew only FW fell back to).
     let app = solved_model("flexible_pedestals.toml");
     let modes = &app.modes.as_ref().expect("modes").modes.modes;
-    let m = &modes[whirl::app::first_forward(modes)];
-    assert_eq!(m.whirl.as_str(), "FP", "{} at {} rad/s", m.whirl, m.wd);
+    let forward =
+        |m: &whirl_solver::analysis::Mode| !m.rigid_body && matches!(m.whirl.as_str(), "FW" | "FP");
+    let k = whirl::app::first_forward(modes);
     assert!(
-        modes
-            .iter()
-            .all(|m| m.whirl.as_str() != "FW" || m.wd > 600.0)
+        forward(&modes[k]),
+        "{} at {} rad/s",
+        modes[k].whirl,
+        modes[k].wd
     );
+    assert!(!modes[..k].iter().any(forward));
+    let first_elastic = modes.iter().position(|m| !m.rigid_body).expect("elastic");
+    assert_ne!(k, first_elastic, "the model no longer shows the case");
 }
 
 #[test]
@@ -1130,12 +1151,7 @@ fn duplicating_a_station_keeps_the_bearings_on_their_stations() {
     let mut h = harness(app);
     settle(&mut h);
     // The right bearing sits on "r.3", the fourth station's default name, at z = 0.9.
-    let top = h
-        .get_all_by_label("dup")
-        .min_by(|a, b| a.rect().top().total_cmp(&b.rect().top()))
-        .expect("station rows have dup buttons")
-        .rect()
-        .center();
+    let top = dup_button(&h, Extreme::First);
     click(&mut h, top);
     settle(&mut h);
     let a = h.state();
