@@ -3,7 +3,7 @@
 
 use whirl_solver::analysis::response::{
     Probe, ResponseMethod, ResponseOptions, bearing_forces, frf, orbit, peaks, peaks_refined,
-    unbalance_response,
+    unbalance_response, unbalance_response_resolved,
 };
 use whirl_solver::analysis::{CriticalOptions, Whirl, critical_speeds_with};
 use whirl_solver::c64;
@@ -422,6 +422,53 @@ fn jeffcott_half_power(zeta: f64) -> (f64, f64, f64) {
         0.5 * (a + b)
     };
     (peak, cross(0.5 * wn, peak), cross(peak, 2.0 * wn))
+}
+
+#[test]
+fn the_resolved_response_is_drawn_through_the_closed_form_top_of_a_light_peak() {
+    // Jeffcott, ζ = 0.005: the half-power band is 3.2 rad/s, the app's 401-speed grid over
+    // 0-10 000 rpm has 2.6 rad/s between speeds. Its largest sample may lie well below the
+    // closed-form top (m_u r/m)/(2ζ√(1 − ζ²)); the resolved response must reach it within
+    // 0.1 %, keep every original speed, stay in ascending order, and agree with a plain solve
+    // at every speed it adds.
+    let zeta = 0.005;
+    let (model, system) = jeffcott(zeta);
+    let top_rad_s = 10_000.0 * std::f64::consts::PI / 30.0;
+    let opts = ResponseOptions::default();
+    let x = Probe { node: 0, dir: 0 };
+    let closed_top = 1e-5 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+    let mut worst_plain: f64 = 1.0;
+    for offset in [0.0, 0.4, 0.9, 1.3] {
+        let speeds: Vec<f64> = (0..401)
+            .map(|i| offset + (top_rad_s - offset) * i as f64 / 400.0)
+            .collect();
+        let plain = unbalance_response(&model, &system, &speeds, &opts).expect("solves");
+        let resolved =
+            unbalance_response_resolved(&model, &system, &speeds, &opts).expect("solves");
+        let max = |r: &whirl_solver::analysis::response::Response| {
+            r.probe(x).0.iter().copied().fold(0.0, f64::max)
+        };
+        worst_plain = worst_plain.min(max(&plain) / closed_top);
+        assert!(
+            rel(max(&resolved), closed_top) < 1e-3,
+            "offset {offset}: {} vs {closed_top}",
+            max(&resolved)
+        );
+        assert!(resolved.axis.windows(2).all(|w| w[0] < w[1]));
+        assert!(speeds.iter().all(|s| resolved.axis.contains(s)));
+        assert!(resolved.axis.len() > speeds.len());
+        let (amp, _) = resolved.probe(x);
+        for (w, a) in resolved.axis.iter().zip(&amp).step_by(7) {
+            let one = unbalance_response(&model, &system, &[*w], &opts).expect("solves");
+            let d = (one.probe(x).0[0] - a).abs();
+            assert!(d <= 1e-12 * a, "at {w}: {d}");
+        }
+    }
+    // The grid alone misses the top somewhere (this is what the refinement is for).
+    assert!(
+        worst_plain < 0.95,
+        "plain grid reached {worst_plain} of the top"
+    );
 }
 
 #[test]

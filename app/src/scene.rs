@@ -222,9 +222,21 @@ pub fn build(model: &FeModel, mode: Option<&Mode>, opts: &SceneOptions) -> Mesh 
     for d in &model.disks {
         rmax = rmax.max(disk_radius(d.m, d.ip));
     }
+    // A model with no size of its own (a one-node Jeffcott rotor whose disk has no polar
+    // inertia) is drawn at a nominal 0.1 m: its disk a puck of 5 mm radius, in a view 0.06 m
+    // high, so that the orbit (12 mm at the default amplitude scale) shows around the puck.
+    // A disk without polar inertia on a shaft is a puck of 6 % of the shaft's length.
+    let extent = (hi - lo).length();
+    let (length, puck, least) = if extent.max(2.0 * rmax) > 1e-6 {
+        let l = extent.max(2.0 * rmax).max(1e-3);
+        (l, 0.06 * l, 0.0)
+    } else {
+        let l = NOMINAL_LENGTH;
+        (l, 0.05 * l, 0.3 * l)
+    };
     mesh.center = (lo + hi) / 2.0;
-    mesh.radius = ((hi - lo).length() / 2.0 + rmax).max(1e-3);
-    let length = (hi - lo).length().max(2.0 * rmax).max(1e-3);
+    let outline = outline_points(model, &pos, puck);
+    mesh.radius = fit_radius(&outline, mesh.center, (extent / 2.0 + rmax).max(least));
     let amp = (opts.amplitude * length as f64) as f32;
 
     // Deflection of every node at this phase, and its rotation (for tilted disks).
@@ -281,7 +293,7 @@ pub fn build(model: &FeModel, mode: Option<&Mode>, opts: &SceneOptions) -> Mesh 
 
     // Disks: a short cylinder of the radius that gives their polar inertia, tilted with the node.
     for d in &model.disks {
-        let r = disk_radius(d.m, d.ip);
+        let r = drawn_disk_radius(d.m, d.ip, puck);
         let e = v3(model.rotors[d.rotor].frame.e).normalize_or_zero();
         let axis = (e + rot[d.node].cross(e)).normalize_or_zero();
         let half = (0.025 * length).min(0.2 * r).max(1e-4);
@@ -403,6 +415,72 @@ pub fn disk_radius(m: f64, ip: f64) -> f32 {
     }
 }
 
+/// The length a model with no size of its own is drawn at, m.
+const NOMINAL_LENGTH: f32 = 0.1;
+
+/// The radius a disk is drawn with: that of its polar inertia, or `puck` for a disk without
+/// one (the point mass of a Jeffcott rotor).
+fn drawn_disk_radius(m: f64, ip: f64, puck: f32) -> f32 {
+    match disk_radius(m, ip) {
+        r if r > 0.0 => r,
+        _ => puck,
+    }
+}
+
+/// Points on the outline of the undeformed model: every node, and the rim of the shaft or disk
+/// there in four directions across its spin axis.
+fn outline_points(model: &FeModel, pos: &[Vec3], puck: f32) -> Vec<Vec3> {
+    let mut rim = vec![0.0f32; pos.len()];
+    let mut axis = vec![Vec3::Z; pos.len()];
+    for s in &model.shafts {
+        for (k, &i) in s.nodes.iter().enumerate() {
+            rim[i] = rim[i].max(s.od[k] as f32 / 2.0);
+            axis[i] = v3(model.rotors[s.rotor].frame.e).normalize_or_zero();
+        }
+    }
+    for d in &model.disks {
+        rim[d.node] = rim[d.node].max(drawn_disk_radius(d.m, d.ip, puck));
+        axis[d.node] = v3(model.rotors[d.rotor].frame.e).normalize_or_zero();
+    }
+    let mut out = Vec::with_capacity(pos.len() * 5);
+    for (i, &p) in pos.iter().enumerate() {
+        out.push(p);
+        let (u, w) = perpendicular(axis[i]);
+        for d in [u, -u, w, -w] {
+            out.push(p + d * rim[i]);
+        }
+    }
+    out
+}
+
+/// The bounding radius the camera is placed by: at least `r0` (half the model's extent and its
+/// largest rim), grown until every point of `outline` lies inside 90 % of a 16:9 frame seen
+/// from the default camera. A long slender rotor keeps `r0`; a large disk near the end of a
+/// short shaft (Zu–Ji) is no longer cut by the frame.
+fn fit_radius(outline: &[Vec3], center: Vec3, r0: f32) -> f32 {
+    let camera = crate::gpu::Camera::default();
+    let mut r = r0.max(1e-6);
+    for _ in 0..12 {
+        let (_, vp) = camera.matrices(center, r, 16.0 / 9.0);
+        let worst = outline
+            .iter()
+            .map(|p| {
+                let c = vp * p.extend(1.0);
+                if c.w <= 1e-9 * r {
+                    f32::INFINITY
+                } else {
+                    (c.x / c.w).abs().max((c.y / c.w).abs())
+                }
+            })
+            .fold(0.0f32, f32::max);
+        if worst <= 0.9 {
+            break;
+        }
+        r *= (worst / 0.9).clamp(1.02, 2.0);
+    }
+    r
+}
+
 fn journal_radius(model: &FeModel, node: usize) -> f32 {
     model
         .shafts
@@ -466,5 +544,33 @@ mod tests {
             .fold(0.0f32, f32::max);
         let want = std::f32::consts::PI * opts.amplitude as f32;
         assert!((largest - want).abs() < 1e-3, "{largest} rad, want {want}");
+    }
+
+    /// Every shipped model, undeformed, fits the default camera's 16:9 frame (the Zu–Ji disk
+    /// was cut by it), and fills a good part of it: the one-node Jeffcott rotor was a speck
+    /// of 1 % of the frame's height.
+    #[test]
+    fn every_shipped_model_fits_the_default_view_and_fills_it() {
+        let camera = crate::gpu::Camera::default();
+        let size = [1280.0, 720.0];
+        for (name, text) in crate::cli::SHIPPED_MODELS {
+            let doc = whirl_solver::model::parse_document(text, name).expect("parses");
+            let model = FeModel::from_document(&doc).expect("builds");
+            let mesh = build(&model, None, &SceneOptions::default());
+            let (mut lo, mut hi) = ([f32::MAX; 2], [f32::MIN; 2]);
+            for v in mesh.triangles.iter().chain(&mesh.lines) {
+                let p = camera.project(Vec3::from(v.pos), mesh.center, mesh.radius, size);
+                for k in 0..2 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+            assert!(
+                lo[0] >= 0.0 && lo[1] >= 0.0 && hi[0] <= size[0] && hi[1] <= size[1],
+                "{name}: drawn over {lo:?}..{hi:?}"
+            );
+            let fill = ((hi[0] - lo[0]) / size[0]).max((hi[1] - lo[1]) / size[1]);
+            assert!(fill > 0.2, "{name}: fills {fill} of the frame");
+        }
     }
 }

@@ -20,6 +20,7 @@ use web_time::{Duration, Instant};
 
 use whirl_solver::analysis::response::{
     Peak, Probe, Response, ResponseOptions, peaks_refined, unbalance_response,
+    unbalance_response_resolved,
 };
 use whirl_solver::analysis::transient;
 use whirl_solver::analysis::{
@@ -151,7 +152,8 @@ pub struct Sweep {
     pub criticals: Vec<CriticalSpeed>,
     /// Instability onsets.
     pub onsets: Vec<Onset>,
-    /// Unbalance response over the speed range (401 speeds), when the model has unbalances.
+    /// Unbalance response over the speed range (401 speeds, and more around its peaks), when
+    /// the model has unbalances.
     pub response: Option<Response>,
     /// Its probe: the first unbalance's node, x.
     pub probe: Option<Probe>,
@@ -932,7 +934,8 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
         || {
             (!model.unbalances.is_empty())
                 .then(|| {
-                    unbalance_response(&model, &system, &fine, &ResponseOptions::default()).ok()
+                    unbalance_response_resolved(&model, &system, &fine, &ResponseOptions::default())
+                        .ok()
                 })
                 .flatten()
         },
@@ -956,7 +959,6 @@ pub fn sweep(id: u64, doc: &Document, settings: Settings, control: SweepControl)
     }))
 }
 
-/// The 401 speeds of the unbalance response shown with a sweep.
 /// `a()` on a thread of its own beside `b()` (one after the other on wasm32, which has no
 /// threads to spawn); a panic in `a` gives its default.
 fn side_by_side<A: Send + Default, B>(
@@ -977,6 +979,8 @@ fn side_by_side<A: Send + Default, B>(
     }
 }
 
+/// The 401 speeds of the unbalance response shown with a sweep (before the speeds added around
+/// its peaks).
 fn response_speeds(first: f64, top: f64) -> Vec<f64> {
     (0..401)
         .map(|i| first + (top - first) * i as f64 / 400.0)

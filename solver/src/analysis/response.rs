@@ -675,6 +675,79 @@ pub fn unbalance_response(
     })
 }
 
+/// [`unbalance_response`] at `speeds` (ascending), drawn through the tops of its peaks: around
+/// every sampled maximum with a neighbour below 99.9 % of it, [`PEAK_SAMPLES`] more speeds
+/// are solved on either side, and again around the new maximum, [`PEAK_ROUNDS`] times (each
+/// round 1/5 of the spacing of the one before). On a 401-speed grid a peak of ζ = 0.005 then
+/// reads within 0.1 % of its closed-form top instead of some 10 % below it. The maxima are
+/// those of the whole response (every harmonic over every DOF), so every probe's peaks are
+/// resolved. A round whose solve fails (a speed at an undamped resonance) ends the refinement
+/// with what was solved.
+pub fn unbalance_response_resolved(
+    model: &FeModel,
+    system: &System,
+    speeds: &[f64],
+    opts: &ResponseOptions,
+) -> Result<Response, SolveError> {
+    let mut resp = unbalance_response(model, system, speeds, opts)?;
+    for _ in 0..PEAK_ROUNDS {
+        let size: Vec<f64> = resp
+            .harmonics
+            .iter()
+            .map(|hs| {
+                hs.iter()
+                    .flat_map(|h| &h.q)
+                    .map(|z| z.norm_sqr())
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        let extra = around_sharp_maxima(&resp.axis, &size, PEAK_SAMPLES);
+        if extra.is_empty() {
+            break;
+        }
+        let Ok(more) = unbalance_response(model, system, &extra, opts) else {
+            break;
+        };
+        for name in more.clamped_bearings {
+            if !resp.clamped_bearings.contains(&name) {
+                resp.clamped_bearings.push(name);
+            }
+        }
+        let mut all: Vec<(f64, Vec<Harmonic>)> = resp
+            .axis
+            .into_iter()
+            .zip(resp.harmonics)
+            .chain(more.axis.into_iter().zip(more.harmonics))
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        (resp.axis, resp.harmonics) = all.into_iter().unzip();
+    }
+    Ok(resp)
+}
+
+/// Speeds added on either side of a sharp maximum by [`unbalance_response_resolved`].
+pub const PEAK_SAMPLES: usize = 4;
+/// Rounds of refinement of [`unbalance_response_resolved`].
+pub const PEAK_ROUNDS: usize = 4;
+
+/// `per_side` evenly spaced points strictly between each sharp interior maximum of `y` (sampled
+/// at ascending `x`; a maximum with a neighbour below 99.9 % of it) and each of its neighbours.
+fn around_sharp_maxima(x: &[f64], y: &[f64], per_side: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    for i in 1..x.len().min(y.len()).saturating_sub(1) {
+        let top = y[i];
+        let is_max = top >= y[i - 1] && top > y[i + 1] && top.is_finite();
+        if !is_max || y[i - 1].min(y[i + 1]) >= 0.999 * top {
+            continue;
+        }
+        for (a, b) in [(x[i - 1], x[i]), (x[i], x[i + 1])] {
+            out.extend((1..=per_side).map(|k| a + (b - a) * k as f64 / (per_side + 1) as f64));
+        }
+    }
+    out
+}
+
 /// Frequency response to a unit harmonic force at `input`, rotor speed fixed at `speed`
 /// (rad/s), excitation frequencies `freqs` (rad/s).
 pub fn frf(
