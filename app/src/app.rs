@@ -27,6 +27,32 @@ pub const DEFAULT_MODE_SPEED: f64 = 4000.0 * std::f64::consts::PI / 30.0;
 /// The built-in model's display name.
 pub const DEFAULT_NAME: &str = "friswell_5_9_1.toml (built in)";
 
+/// The four panes of the central area.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pane {
+    /// Top left: the 3D view.
+    Mode,
+    /// Top right: the mode table.
+    Table,
+    /// Bottom left: the Campbell diagram.
+    Campbell,
+    /// Bottom right: stability, NC2O, response and run-up tabs.
+    Tabs,
+}
+
+impl Pane {
+    const ALL: [Pane; 4] = [Pane::Mode, Pane::Table, Pane::Campbell, Pane::Tabs];
+
+    fn name(self) -> &'static str {
+        match self {
+            Pane::Mode => "3D view",
+            Pane::Table => "Mode table",
+            Pane::Campbell => "Campbell diagram",
+            Pane::Tabs => "Stability, NC2O and response tabs",
+        }
+    }
+}
+
 /// The views the window shows, each of which renders on its own too.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum View {
@@ -262,6 +288,10 @@ pub struct WhirlApp {
     dialogs: Option<Receiver<Picked>>,
     screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
     right_tab: View,
+    /// Whether the model editor's side panel is shown (E).
+    pub editor_shown: bool,
+    /// The pane drawn over the whole central area, if any (M over a pane, Esc back).
+    pub maximised: Option<Pane>,
     last_time: Option<f64>,
     scene_cache: Option<(u64, Arc<scene::Mesh>)>,
     /// What the last import or model export could not carry over: (title, lines), shown in
@@ -333,6 +363,8 @@ impl WhirlApp {
             dialogs: None,
             screenshots: None,
             right_tab: View::Stability,
+            editor_shown: true,
+            maximised: None,
             last_time: None,
             scene_cache: None,
         };
@@ -744,6 +776,9 @@ impl WhirlApp {
             if ui.input(|i| i.key_pressed(Key::Home)) {
                 self.camera = Camera::default();
             }
+            if ui.input(|i| i.key_pressed(Key::E)) {
+                self.editor_shown = !self.editor_shown;
+            }
             for (k, unit) in [
                 (Key::Num1, SpeedUnit::Rpm),
                 (Key::Num2, SpeedUnit::Hz),
@@ -1134,21 +1169,25 @@ impl WhirlApp {
 
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
-        egui::Panel::left("editor")
-            .resizable(true)
-            .default_size(400.0)
-            .max_size(520.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.analysis_settings(ui);
-                    ui.separator();
-                    Editor {
-                        error: self.model_error.as_ref(),
-                        unit: self.unit,
-                    }
-                    .show(ui, &mut self.doc);
+        if self.editor_shown {
+            // A third of a small window at most, so the views keep the larger part of it.
+            let width = ui.available_rect_before_wrap().width();
+            egui::Panel::left("editor")
+                .resizable(true)
+                .default_size((0.33 * width).clamp(240.0, 400.0))
+                .max_size(520.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::both().show(ui, |ui| {
+                        self.analysis_settings(ui);
+                        ui.separator();
+                        Editor {
+                            error: self.model_error.as_ref(),
+                            unit: self.unit,
+                        }
+                        .show(ui, &mut self.doc);
+                    });
                 });
-            });
+        }
         egui::CentralPanel::default().show(ui, |ui| {
             let full = ui.available_rect_before_wrap();
             let split_x = full.left() + full.width() * 0.6;
@@ -1156,62 +1195,51 @@ impl WhirlApp {
             let quad = |x0: f32, y0: f32, x1: f32, y1: f32| {
                 egui::Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1)).shrink(3.0)
             };
+            let rect_of = |pane: Pane| match pane {
+                Pane::Mode => quad(full.left(), full.top(), split_x, split_y),
+                Pane::Table => quad(split_x, full.top(), full.right(), split_y),
+                Pane::Campbell => quad(full.left(), split_y, split_x, full.bottom()),
+                Pane::Tabs => quad(split_x, split_y, full.right(), full.bottom()),
+            };
+            // M over a pane draws it alone over the whole area; M again or Esc brings the
+            // four back.
+            let typing = ui.memory(|m| m.focused().is_some());
+            if !typing {
+                if ui.input(|i| i.key_pressed(Key::M)) {
+                    let hover = ui.input(|i| i.pointer.hover_pos());
+                    self.maximised = match self.maximised {
+                        Some(_) => None,
+                        None => hover
+                            .and_then(|h| Pane::ALL.into_iter().find(|p| rect_of(*p).contains(h))),
+                    };
+                }
+                if ui.input(|i| i.key_pressed(Key::Escape)) {
+                    self.maximised = None;
+                }
+            }
             let place = |ui: &mut Ui, r: egui::Rect, f: &mut dyn FnMut(&mut Ui)| {
                 ui.scope_builder(egui::UiBuilder::new().max_rect(r), |ui| {
                     ui.set_clip_rect(r);
                     f(ui)
                 });
             };
-            place(
-                ui,
-                quad(full.left(), full.top(), split_x, split_y),
-                &mut |ui| self.view_mode(ui),
-            );
-            place(
-                ui,
-                quad(split_x, full.top(), full.right(), split_y),
-                &mut |ui| {
-                    egui::ScrollArea::both()
-                        .id_salt("table")
-                        .show(ui, |ui| self.view_table(ui));
-                },
-            );
-            place(
-                ui,
-                quad(full.left(), split_y, split_x, full.bottom()),
-                &mut |ui| self.view_campbell(ui),
-            );
-            place(
-                ui,
-                quad(split_x, split_y, full.right(), full.bottom()),
-                &mut |ui| {
-                    ui.horizontal_wrapped(|ui| {
-                        for (v, name) in [
-                            (View::Stability, "Stability"),
-                            (View::Nc2o, "NC2O  (N)"),
-                            (View::Bode, "Bode"),
-                            (View::Polar, "Polar"),
-                            (View::Orbit, "Orbits"),
-                            (View::Shape, "Shape"),
-                            (View::Waterfall, "Waterfall"),
-                            (View::History, "Run-up"),
-                            (View::Harmonic, "HB"),
-                        ] {
-                            ui.selectable_value(&mut self.right_tab, v, name);
-                        }
-                    });
-                    match self.right_tab {
-                        View::Nc2o => self.view_nc2o(ui),
-                        v @ (View::Bode | View::Polar | View::Orbit | View::Shape) => {
-                            self.view_response(ui, v)
-                        }
-                        v @ (View::Waterfall | View::History | View::Harmonic) => {
-                            self.view_extras(ui, v)
-                        }
-                        _ => self.view_stability(ui),
-                    }
-                },
-            );
+            for pane in Pane::ALL {
+                let rect = match self.maximised {
+                    Some(m) if m == pane => full.shrink(3.0),
+                    Some(_) => continue,
+                    None => rect_of(pane),
+                };
+                match pane {
+                    Pane::Mode => place(ui, rect, &mut |ui| self.view_mode(ui)),
+                    Pane::Table => place(ui, rect, &mut |ui| {
+                        egui::ScrollArea::both()
+                            .id_salt("table")
+                            .show(ui, |ui| self.view_table(ui));
+                    }),
+                    Pane::Campbell => place(ui, rect, &mut |ui| self.view_campbell(ui)),
+                    Pane::Tabs => place(ui, rect, &mut |ui| self.view_tabs(ui)),
+                }
+            }
         });
         self.discard_prompt(ui);
         self.import_report_window(ui);
@@ -1535,6 +1563,13 @@ impl WhirlApp {
                 if ui.button("Reset camera  (Home)").clicked() {
                     self.camera = Camera::default();
                 }
+                ui.separator();
+                ui.checkbox(&mut self.editor_shown, "Model editor  (E)");
+                ui.label("Maximised  (M over a pane, Esc)");
+                ui.radio_value(&mut self.maximised, None, "none: all four panes");
+                for pane in Pane::ALL {
+                    ui.radio_value(&mut self.maximised, Some(pane), pane.name());
+                }
             });
             ui.separator();
             let name = self
@@ -1543,6 +1578,31 @@ impl WhirlApp {
                 .map_or(DEFAULT_NAME.to_owned(), |p| p.display().to_string());
             ui.label(format!("{}{}", name, if self.dirty() { " •" } else { "" }));
         });
+    }
+
+    /// The bottom-right pane: a tab bar and the view of the tab picked.
+    fn view_tabs(&mut self, ui: &mut Ui) {
+        ui.horizontal_wrapped(|ui| {
+            for (v, name) in [
+                (View::Stability, "Stability"),
+                (View::Nc2o, "NC2O  (N)"),
+                (View::Bode, "Bode"),
+                (View::Polar, "Polar"),
+                (View::Orbit, "Orbits"),
+                (View::Shape, "Shape"),
+                (View::Waterfall, "Waterfall"),
+                (View::History, "Run-up"),
+                (View::Harmonic, "HB"),
+            ] {
+                ui.selectable_value(&mut self.right_tab, v, name);
+            }
+        });
+        match self.right_tab {
+            View::Nc2o => self.view_nc2o(ui),
+            v @ (View::Bode | View::Polar | View::Orbit | View::Shape) => self.view_response(ui, v),
+            v @ (View::Waterfall | View::History | View::Harmonic) => self.view_extras(ui, v),
+            _ => self.view_stability(ui),
+        }
     }
 
     fn status_bar(&mut self, ui: &mut Ui) {
@@ -2298,6 +2358,8 @@ pub fn run_window(doc: Document, path: Option<PathBuf>) -> Result<(), String> {
         viewport: egui::ViewportBuilder::default()
             .with_title("Whirl")
             .with_inner_size([1400.0, 860.0])
+            // Below this the Campbell diagram shrinks to a few pixels.
+            .with_min_inner_size([960.0, 600.0])
             .with_drag_and_drop(true),
         ..Default::default()
     };

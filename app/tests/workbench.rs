@@ -1283,3 +1283,39 @@ fn a_file_that_reads_but_does_not_build_opens_with_the_error_at_its_field() {
     assert_eq!(e.path.to_string(), "bearings[1].node", "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_editor_hides_and_a_pane_is_maximised_from_the_keyboard() {
+    // E hides the editor panel and the Campbell widens into the room it leaves; M over the
+    // Campbell draws it alone over the whole central area, Esc brings the four panes back.
+    let (mut h, _, _) = still_and_solved();
+    let width = |h: &Harness<'_, WhirlApp>| h.state().campbell_rect.expect("drawn").width();
+    let four = width(&h);
+    assert!(h.query_by_label("Top speed").is_some());
+    assert!(h.query_by_label("Modes at 4000 rpm").is_some());
+    h.key_press(Key::E);
+    h.run_steps(3);
+    assert!(!h.state().editor_shown);
+    assert!(
+        h.query_by_label("Top speed").is_none(),
+        "the editor is gone"
+    );
+    let wide = width(&h);
+    assert!(wide > four * 1.2, "{wide} px against {four} px");
+    let over = h.state().campbell_rect.expect("drawn").center();
+    h.hover_at(over);
+    h.key_press(Key::M);
+    h.run_steps(3);
+    assert_eq!(h.state().maximised, Some(whirl::app::Pane::Campbell));
+    let alone = width(&h);
+    assert!(alone > wide * 1.4, "{alone} px against {wide} px");
+    assert!(
+        h.query_by_label("Modes at 4000 rpm").is_none(),
+        "the table is not drawn"
+    );
+    h.key_press(Key::Escape);
+    h.key_press(Key::E);
+    h.run_steps(3);
+    assert_eq!(h.state().maximised, None);
+    assert!((width(&h) - four).abs() < 1.0);
+}
