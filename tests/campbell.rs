@@ -300,6 +300,55 @@ fn critical_speeds_agree_with_campbell_crossings_on_every_shipped_model() {
     assert!(compared >= 15, "only {compared} critical speeds compared");
 }
 
+/// With speed-dependent bearings the synchronous roots are fixed points (the tables read at the
+/// root's own speed). On 5.9.1 with its left bearing stiffening from 1 to 2 MN/m over 0-1000
+/// rad/s, every Campbell crossing of the 1X line has one critical speed of its whirl within
+/// 0.1 %, and there are no others: the forward root 5 rpm above the first backward one used to
+/// settle on the backward one, which was then listed twice and the forward one not at all.
+#[test]
+fn critical_speeds_with_bearing_tables_are_the_campbell_crossings_once_each() {
+    use whirl_solver::model::document::Coef;
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    let b = &mut doc.bearings[0];
+    b.speeds = vec![0.0, 500.0, 1000.0];
+    b.kxx = Coef::Table(vec![1e6, 1.5e6, 2e6]);
+    b.kyy = Coef::Table(vec![1e6, 1.5e6, 2e6]);
+    let (model, system) = from_doc(&doc);
+    let top = 10_000.0 * RPM;
+    let crit = analysis::critical_speeds(&model, &system, &[1.0], top).unwrap();
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(10_000.0, 201),
+        &CampbellOptions {
+            modes: 12,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let crossings: Vec<_> = analysis::order_crossings(&c, &[1.0])
+        .into_iter()
+        .filter(|x| x.speed < 0.99 * top)
+        .collect();
+    let listed: Vec<_> = crit.iter().filter(|cs| cs.speed < 0.99 * top).collect();
+    assert!(crossings.len() >= 6, "{crossings:?}");
+    for x in &crossings {
+        let whirl = c.curves[x.curve].points[0].whirl;
+        let near: Vec<_> = listed
+            .iter()
+            .filter(|cs| rel(cs.speed, x.speed) < 1e-3)
+            .collect();
+        assert_eq!(
+            near.len(),
+            1,
+            "crossing {:.3} rad/s ({whirl:?}): critical speeds {near:?}",
+            x.speed
+        );
+        assert_eq!(near[0].whirl, whirl, "at {:.3} rad/s", x.speed);
+    }
+    assert_eq!(listed.len(), crossings.len(), "{listed:?}");
+}
+
 /// The modes of a repeated eigenvalue are tracked together: on Friswell 5.9.1 (isotropic) with
 /// 8 tracked modes, every lateral curve at rest has its partner of the same frequency, though
 /// the lowest 8 at rest end inside a pair (the pair at 10 181 cpm, whose backward mode comes

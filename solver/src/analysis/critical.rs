@@ -41,6 +41,21 @@ fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
     }
 }
 
+/// The modal assurance criterion |aᴴb|² / (|a|²|b|²) of two shapes: 1 for the same shape.
+fn mac(a: &[c64], b: &[c64]) -> f64 {
+    let dot = a
+        .iter()
+        .zip(b)
+        .fold(c64::new(0.0, 0.0), |s, (x, y)| s + x.conj() * y);
+    let na: f64 = a.iter().map(|x| x.norm_sqr()).sum();
+    let nb: f64 = b.iter().map(|x| x.norm_sqr()).sum();
+    if na > 0.0 && nb > 0.0 {
+        dot.norm_sqr() / (na * nb)
+    } else {
+        0.0
+    }
+}
+
 /// Roots Ω (complex) and shapes of the synchronous problem with the bearings of `bearing_speed`.
 fn synchronous_roots(
     system: &System,
@@ -335,6 +350,7 @@ pub fn critical_speeds_with(
     // Roots this close to Ω = 0 are rigid-body motions, not resonances.
     let rigid = 1e-6 * eigen::sparse_frequency_scale(&base.m, &base.k);
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
+    let mut found: Vec<(f64, c64, Vec<c64>)> = Vec::new();
     for &order in orders {
         let roots = roots_at(order, 0.0)?;
         for (mut w, mut q) in roots {
@@ -342,13 +358,21 @@ pub fn critical_speeds_with(
                 continue;
             }
             if has_tables {
-                // Fixed point: bearings read at the root's own speed.
+                // Fixed point: bearings read at the root's own speed. The root followed is the
+                // one of the same shape (a forward and a backward root of an isotropic rotor
+                // lie a few rpm apart, and the nearer of them may be the other one's), the
+                // nearer of two equally alike.
                 for _ in 0..30 {
                     let again = roots_at(order, w.re)?;
-                    let Some((w2, q2)) = again
-                        .into_iter()
-                        .filter(|r| r.0.re > 0.0)
-                        .min_by(|x, y| (x.0 - w).norm().total_cmp(&(y.0 - w).norm()))
+                    let score = |r: &(c64, Vec<c64>)| {
+                        let alike = (mac(&q, &r.1) * 20.0).round();
+                        (alike, -(r.0 - w).norm())
+                    };
+                    let Some((w2, q2)) =
+                        again.into_iter().filter(|r| r.0.re > 0.0).max_by(|x, y| {
+                            let (a, b) = (score(x), score(y));
+                            a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
+                        })
                     else {
                         break;
                     };
@@ -364,6 +388,15 @@ pub fn critical_speeds_with(
             if w.re > max_speed || zeta >= 1.0 || zeta <= -1.0 {
                 continue;
             }
+            // Two starting roots that settled on one fixed point give it once.
+            if has_tables
+                && found.iter().any(|(o, r, s): &(f64, c64, Vec<c64>)| {
+                    *o == order && (*r - w).norm() <= 1e-9 * w.norm() && mac(s, &q) > 0.99
+                })
+            {
+                continue;
+            }
+            found.push((order, w, q.clone()));
             let full = system.dofs.expand(&q);
             let (whirl, _, _) = classify(model, system, &full, 1e-6, w.re);
             let clamped_bearings = if has_tables {
