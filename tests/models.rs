@@ -231,3 +231,72 @@ fn sparse_and_dense_agree_on_every_shipped_model() {
         }
     }
 }
+
+/// A pedestal node with a point mass on translational springs only: its rotations have no
+/// mass, stiffness or damping. Left free they made the pencil singular (NaN residuals, ζ = ±1
+/// at 0 Hz, a fake instability at 871 rad/s); the assembly now holds them fixed, as Nastran's
+/// AUTOSPC does, and the modes are those of the same model with the rotations fixed in the
+/// file.
+#[test]
+fn dofs_that_nothing_reaches_are_held_fixed_like_autospc() {
+    let model = |fixed: &str| {
+        format!(
+            r#"
+format = "whirl/1"
+[[nodes]]
+name = "housing"
+pos = [0.0, 0.0, 0.0]
+{fixed}
+[[rotors]]
+name = "rotor"
+material = "steel"
+stations = [
+  {{ z = 0.00, name = "B1", od = 0.05 }},
+  {{ z = 0.50, name = "D1", od = 0.05, disk = {{ od = 0.28, id = 0.05, width = 0.07 }} }},
+  {{ z = 1.00, name = "B2" }},
+]
+[[bearings]]
+name = "left"
+node = "B1"
+to = "housing"
+kxx = 1e6
+kyy = 1e6
+cxx = 500.0
+cyy = 500.0
+kzz = 1e7
+[[bearings]]
+name = "right"
+node = "B2"
+kxx = 1e6
+kyy = 1e6
+cxx = 500.0
+cyy = 500.0
+[stator]
+[[stator.masses]]
+at = "housing"
+m = 25.0
+[[stator.springs]]
+from = "housing"
+k = [1e7, 1e7, 1e7, 0.0, 0.0, 0.0]
+"#
+        )
+    };
+    let (free, free_sys) = build(&model(""));
+    let (held, held_sys) = build(&model(r#"fixed = ["rx", "ry", "rz"]"#));
+    assert_eq!(free_sys.auto_fixed, vec![3, 4, 5], "housing is node 0");
+    assert!(held_sys.auto_fixed.is_empty());
+    assert_eq!(free_sys.dofs.n(), held_sys.dofs.n());
+    let speed = 3000.0 * RPM;
+    let (a, b) = (
+        modes_at(&free, &free_sys, speed),
+        modes_at(&held, &held_sys, speed),
+    );
+    assert_eq!(a.modes.len(), b.modes.len());
+    for (x, y) in a.modes.iter().zip(&b.modes) {
+        assert!(x.residual.is_finite() && x.residual < 1e-8, "{x:?}");
+        assert!((x.lambda - y.lambda).norm() <= 1e-9 * y.lambda.norm().max(1.0));
+        assert_eq!(x.whirl, y.whirl);
+    }
+    // No mode of this damped, grounded model grows.
+    assert!(a.modes.iter().all(|m| m.zeta > -1e-9), "{:?}", a.modes);
+}

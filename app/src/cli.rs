@@ -1949,8 +1949,37 @@ fn load_with_speeds(path: Option<&Path>) -> Result<(FeModel, System, Option<Vec<
         }
     }?;
     let system = System::assemble(&model);
+    for line in held_fixed(&model, &system) {
+        eprintln!("note: {}: {line}", shown(path));
+    }
     require_free(path, &system)?;
     Ok((model, system, speeds.speeds))
+}
+
+/// One line per node with DOFs that nothing reaches, which the assembly holds fixed
+/// ([`System::auto_fixed`]).
+pub fn held_fixed(model: &FeModel, system: &System) -> Vec<String> {
+    const NAMES: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
+    let mut out: Vec<(usize, Vec<&str>)> = Vec::new();
+    for &f in &system.auto_fixed {
+        let (node, d) = (f / 6, f % 6);
+        match out.iter_mut().find(|(n, _)| *n == node) {
+            Some((_, ds)) => ds.push(NAMES[d]),
+            None => out.push((node, vec![NAMES[d]])),
+        }
+    }
+    out.into_iter()
+        .map(|(node, ds)| {
+            format!(
+                "node {}: {} {} no mass, stiffness or damping, and {} held fixed (give the \
+                 node inertia or springs there to model that motion)",
+                model.nodes[node].name,
+                ds.join(", "),
+                if ds.len() == 1 { "has" } else { "have" },
+                if ds.len() == 1 { "is" } else { "are" },
+            )
+        })
+        .collect()
 }
 
 /// Every analysis needs a free degree of freedom; without one the solvers would print empty

@@ -1715,3 +1715,41 @@ fn profile_and_force_tables_are_read_only_from_regular_files() {
         assert!(stderr(&o).contains("regular file"), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn check_names_the_dofs_it_holds_fixed_because_nothing_reaches_them() {
+    // A pedestal point mass on translational springs: its rotations have nothing at all.
+    let dir = temp_dir("autospc");
+    let path = dir.join("pedestal.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/friswell_5_9_1.toml"
+    ))
+    .expect("shipped model")
+    .replace("node = \"B1\"", "node = \"B1\"\nto = \"housing\"")
+        + r#"
+[[nodes]]
+name = "housing"
+pos = [0.0, 0.0, 0.0]
+
+[stator]
+[[stator.masses]]
+at = "housing"
+m = 25.0
+
+[[stator.springs]]
+from = "housing"
+k = [1e7, 1e7, 1e7, 0.0, 0.0, 0.0]
+"#;
+    std::fs::write(&path, text).expect("write");
+    let o = whirl(&["check", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("node housing: rx, ry, rz have no mass, stiffness or damping")
+            && err.contains("held fixed"),
+        "{err}"
+    );
+    let o = whirl(&["check", "assets/models/friswell_5_9_1.toml"]);
+    assert!(!stderr(&o).contains("held fixed"), "{}", stderr(&o));
+}

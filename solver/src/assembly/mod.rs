@@ -208,6 +208,11 @@ pub struct System {
     /// the axial and the torsional motion of rotors on ordinary bearings), each sorted, in
     /// order of their first DOF. The eigenproblem splits into one problem per group.
     pub blocks: Vec<Vec<usize>>,
+    /// Full DOFs (node·6 + ux..rz) that no mass, damping, stiffness, gyroscopic or bearing
+    /// term reaches, held fixed as Nastran's AUTOSPC does (the rotations of a pedestal node
+    /// with translational springs only): left free they make the pencil singular at every λ,
+    /// and every eigenvalue meaningless.
+    pub auto_fixed: Vec<usize>,
 }
 
 /// Connected components of the coupling graph of the given terms (entries of exact zero do
@@ -255,6 +260,32 @@ fn dof_blocks(n: usize, mats: &[&Sparse], stamps: &[&UnitStamp]) -> Vec<Vec<usiz
         blocks[index[r]].push(i);
     }
     blocks
+}
+
+/// Reduced DOFs that no term of `mats` or `stamps` reaches (every entry of their row and
+/// column exactly zero), ascending.
+fn untouched(n: usize, mats: &[&Sparse], stamps: &[&UnitStamp]) -> Vec<usize> {
+    let mut touched = vec![false; n];
+    for a in mats {
+        let (cp, ri, v) = (a.col_ptr(), a.row_idx(), a.val());
+        for j in 0..a.ncols() {
+            for p in cp[j]..cp[j + 1] {
+                if v[p] != 0.0 {
+                    touched[ri[p]] = true;
+                    touched[j] = true;
+                }
+            }
+        }
+    }
+    for st in stamps {
+        for &(i, j, w) in st.iter() {
+            if w != 0.0 {
+                touched[i] = true;
+                touched[j] = true;
+            }
+        }
+    }
+    (0..n).filter(|&i| !touched[i]).collect()
 }
 
 /// The submatrix of `a` on the sorted DOF list `idx` (`pos[i]` is i's place in `idx`, or
@@ -483,8 +514,20 @@ impl System {
             .iter()
             .flat_map(|b: &BearingStamp| b.parts.iter().map(|p| &p.2))
             .collect();
+        let empty = untouched(n, &mats, &stamps);
+        if !empty.is_empty() {
+            let mut held = model.clone();
+            let auto_fixed: Vec<usize> = empty.iter().map(|&i| dofs.free_to_full[i]).collect();
+            for &f in &auto_fixed {
+                held.nodes[f / 6].fixed[f % 6] = true;
+            }
+            let mut system = System::assemble(&held);
+            system.auto_fixed = auto_fixed;
+            return system;
+        }
         let blocks = dof_blocks(n, &mats, &stamps);
         Self {
+            auto_fixed: Vec::new(),
             blocks,
             m,
             c,
