@@ -1685,7 +1685,8 @@ impl WhirlApp {
             match parsed {
                 Ok(v) if !v.is_empty() && v.iter().all(|n| n.is_finite() && *n > 0.0) => {
                     if r.changed() {
-                        orders = Some(v);
+                        // Each order once: "1, 1" draws one line and lists each root once.
+                        orders = Some(crate::cli::each_once(v));
                     }
                 }
                 _ => {

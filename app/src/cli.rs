@@ -38,10 +38,10 @@ enum Command {
         model: Option<PathBuf>,
         /// Reference speed with a unit: 4000rpm, 66.7Hz, 418.9rad/s (0 to 1e7 rad/s; for a
         /// rotor turning the other way, reverse its axis in the model).
-        #[arg(long, default_value = "0rpm")]
+        #[arg(long, default_value = "0rpm", allow_hyphen_values = true)]
         speed: String,
         /// Number of modes (lowest ω_d first); `all` for every mode.
-        #[arg(long, default_value = "12")]
+        #[arg(long, default_value = "12", allow_hyphen_values = true)]
         count: String,
         /// Print one JSON object instead of a table.
         #[arg(long)]
@@ -61,17 +61,17 @@ enum Command {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
         model: Option<PathBuf>,
         /// Excitation orders, e.g. 1,2,0.5 (each above 0, at most 1000).
-        #[arg(long, default_value = "1")]
+        #[arg(long, default_value = "1", allow_hyphen_values = true)]
         orders: String,
         /// Highest speed reported, with a unit (above 0, at most 1e7 rad/s).
-        #[arg(long, default_value = "30000rpm")]
+        #[arg(long, default_value = "30000rpm", allow_hyphen_values = true)]
         max: String,
         /// Eigensolver: dense (every root; the reference), sparse (the lowest --modes per
         /// order), or auto (sparse above 300 DOFs).
         #[arg(long, default_value = "auto")]
         method: String,
         /// With the sparse solver: critical speeds per order.
-        #[arg(long, default_value = "12")]
+        #[arg(long, default_value = "12", allow_hyphen_values = true)]
         modes: String,
         /// Print one JSON object.
         #[arg(long)]
@@ -83,10 +83,10 @@ enum Command {
         model: Option<PathBuf>,
         /// Stiffness range start:stop:count (N/m), log-spaced, e.g. 1e5:1e9:40: from 1e-3 to
         /// 1e15 N/m, 2 to 10000 values. The model needs bearings.
-        #[arg(long, default_value = "1e5:1e9:40")]
+        #[arg(long, default_value = "1e5:1e9:40", allow_hyphen_values = true)]
         stiffness: String,
         /// Critical speeds per stiffness.
-        #[arg(long, default_value = "4")]
+        #[arg(long, default_value = "4", allow_hyphen_values = true)]
         modes: String,
         /// Print one JSON object.
         #[arg(long)]
@@ -98,7 +98,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Repetitions per case (the median is reported).
-        #[arg(long, default_value = "5")]
+        #[arg(long, default_value = "5", allow_hyphen_values = true)]
         runs: String,
     },
     /// Synchronous unbalance response over a speed range: amplitude and phase at probes, peaks
@@ -155,7 +155,7 @@ struct UnbalanceArgs {
     /// Model file (whirl/1 TOML) with `[[unbalances]]`.
     model: PathBuf,
     /// Speed range start:stop:count, e.g. 0:10000rpm:401 (0 to 1e7 rad/s).
-    #[arg(long, default_value = "0:10000rpm:401")]
+    #[arg(long, default_value = "0:10000rpm:401", allow_hyphen_values = true)]
     speeds: String,
     /// Output DOF NODE:x|y|z, a free one (repeatable); default: x and y at every disk and
     /// unbalance node.
@@ -163,7 +163,7 @@ struct UnbalanceArgs {
     probe: Vec<String>,
     /// Operating speed range MIN:MAX with a unit (e.g. 3000:3600rpm; 0 < MIN < MAX ≤ 1e7
     /// rad/s), for separation margins.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     operating: Option<String>,
     #[command(flatten)]
     out: ResponseArgs,
@@ -178,7 +178,7 @@ struct ResponseArgs {
     /// Modes in the modal basis: the lowest elastic modes at rest that the applied forces
     /// excite (modes they do no work on, such as torsional or axial ones under unbalance, are
     /// passed over).
-    #[arg(long, default_value = "20")]
+    #[arg(long, default_value = "20", allow_hyphen_values = true)]
     modes: String,
     /// Print one JSON object.
     #[arg(long, conflicts_with = "csv")]
@@ -195,16 +195,16 @@ struct HarmonicArgs {
     /// `[[squeeze_films]]`, `[[cracks]]`) and `[[unbalances]]`.
     model: PathBuf,
     /// Speed range start:stop:count, every speed above 0 and at most 1e7 rad/s.
-    #[arg(long, default_value = "60:300rad/s:241")]
+    #[arg(long, default_value = "60:300rad/s:241", allow_hyphen_values = true)]
     speeds: String,
     /// Harmonics of the rotor speed kept (1 to 50).
-    #[arg(long, default_value = "3")]
+    #[arg(long, default_value = "3", allow_hyphen_values = true)]
     harmonics: String,
     /// Sweep direction: up, down or both.
     #[arg(long, default_value = "up")]
     sweep: String,
     /// Sub-harmonic order ν: the base frequency is the rotor speed over ν (1: none).
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", allow_hyphen_values = true)]
     subharmonic: String,
     /// Include gravity as a static load (adds the constant term).
     #[arg(long)]
@@ -230,7 +230,7 @@ struct TransientArgs {
     profile: String,
     /// Time step, s (default: 1/40 of the period at the top speed, at most 1e-3); at most the
     /// profile's duration, and at most 2e7 steps.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     dt: Option<String>,
     /// Output DOF NODE:x|y|z, a free one (repeatable); default: x and y at every disk and
     /// unbalance node.
@@ -244,7 +244,7 @@ struct TransientArgs {
     alpha: String,
     /// Adaptive step: keep the local error estimate below TOL times the largest displacement
     /// (the step given by --dt is then the largest).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     adaptive: Option<String>,
     /// External force history NODE:DIR:FILE (DIR x, y, z, rx, ry, rz, a free one; FILE CSV
     /// lines `time_s,value` in N or N·m, times increasing, held at its end values); repeatable.
@@ -264,12 +264,12 @@ struct FrfArgs {
     /// Model file (whirl/1 TOML).
     model: PathBuf,
     /// Rotor (reference) speed with a unit (0 to 1e7 rad/s).
-    #[arg(long, default_value = "0rpm")]
+    #[arg(long, default_value = "0rpm", allow_hyphen_values = true)]
     speed: String,
     /// Excitation frequencies start:stop:count, e.g. 0:500Hz:1001 (0 to 1e7 rad/s). At 0 the
     /// receptance of a DOF that no stiffness holds (rigid-body motion) is unbounded: reported
     /// with a note, as null in JSON and inf in CSV.
-    #[arg(long, default_value = "0:500Hz:1001")]
+    #[arg(long, default_value = "0:500Hz:1001", allow_hyphen_values = true)]
     freqs: String,
     /// Force input DOF NODE:x|y|z, a free one.
     #[arg(long)]
@@ -296,22 +296,22 @@ struct RenderArgs {
     view: String,
     /// Speed of the mode shown, with a unit, 0 to 1e7 rad/s (default: 4000 rpm); the orbit
     /// and shape views show the nearest speed of their response sweep, named in their title.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     speed: Option<String>,
     /// Index of the mode shown at that speed (default: the first forward mode).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mode: Option<String>,
     /// Animation phase as a fraction of a whirl period, 0 to 1.
-    #[arg(long, default_value = "0")]
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
     phase: String,
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720")]
     size: String,
-    /// With a .gif output: the number of frames of one whirl period.
-    #[arg(long)]
+    /// With a .gif output: the number of frames of one whirl period (default 32).
+    #[arg(long, allow_hyphen_values = true)]
     frames: Option<String>,
     /// Top speed of the Campbell sweep, with a unit (above 0, at most 1e7 rad/s).
-    #[arg(long, default_value = "10000rpm")]
+    #[arg(long, default_value = "10000rpm", allow_hyphen_values = true)]
     max: String,
     /// Output file (.png, or .gif with --frames).
     #[arg(long)]
@@ -1063,7 +1063,10 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
                 .or_else(|_| parse_speed(&format!("{}{unit}", lo.trim())))
                 .map_err(|_| bad())?;
             if !(lo_v > 0.0 && hi_v > lo_v) {
-                return Err(bad());
+                return Err(user(format!(
+                    "error: --operating '{s}': MIN must lie above 0 and below MAX \
+                     (e.g. 3000:3600rpm)"
+                )));
             }
             Quantity::Speed
                 .check(hi_v)
@@ -1802,6 +1805,25 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
         .out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    let png = a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if a.out.is_dir() || !(gif || png) {
+        return Err(user(format!(
+            "error: --out {}: give a file name ending in .png (or .gif with --frames)",
+            a.out.display()
+        )));
+    }
+    use crate::app::View;
+    if gif && !matches!(req.view, View::Mode | View::Orbit | View::App) {
+        return Err(user(format!(
+            "error: --out {}: the {} view does not move; an animated GIF is made of the mode, \
+             orbit or app view (write this one as .png)",
+            a.out.display(),
+            a.view
+        )));
+    }
     if let Some(f) = &a.frames {
         let n = parse_positive("--frames", f)?;
         if n > 600 {
@@ -2353,17 +2375,17 @@ struct CampbellArgs {
     /// deck's CAMPBLL speeds, else 0:10000rpm:101). For a rotor turning the other way, reverse
     /// its axis in the model: a sweep through zero would swap forward and backward whirl
     /// mid-curve.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     speeds: Option<String>,
     /// Number of curves tracked (lowest modes, and the partner of a repeated eigenvalue
     /// that one of them belongs to; a note says so when the model has fewer).
-    #[arg(long, default_value = "12")]
+    #[arg(long, default_value = "12", allow_hyphen_values = true)]
     modes: String,
     /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000).
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", allow_hyphen_values = true)]
     orders: String,
     /// NC2O matching threshold in (0, 1].
-    #[arg(long, default_value = "0.7")]
+    #[arg(long, default_value = "0.7", allow_hyphen_values = true)]
     threshold: String,
     /// Print one JSON object.
     #[arg(long, conflicts_with = "csv")]
@@ -2399,8 +2421,10 @@ fn parse_method_or_auto(s: &str) -> Result<Option<analysis::Method>, Failure> {
     }
 }
 
+/// Excitation orders, each once, in the order first given.
 fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
-    s.split(',')
+    let all: Vec<f64> = s
+        .split(',')
         .map(|o| match o.trim().parse::<f64>() {
             Ok(v) if v.is_finite() && v > 0.0 && v <= MAX_ORDER => Ok(v),
             Ok(v) if v > MAX_ORDER => Err(user(format!(
@@ -2410,7 +2434,19 @@ fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
                 "error: --orders: '{o}' is not a positive number (use e.g. 1,2,0.5)"
             ))),
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok(each_once(all))
+}
+
+/// The excitation orders `v`, each once, in the order first given.
+pub fn each_once(v: Vec<f64>) -> Vec<f64> {
+    let mut once: Vec<f64> = Vec::with_capacity(v.len());
+    for o in v {
+        if !once.contains(&o) {
+            once.push(o);
+        }
+    }
+    once
 }
 
 fn campbell(a: &CampbellArgs) -> Result<String, Failure> {

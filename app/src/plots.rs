@@ -61,6 +61,18 @@ impl Axes {
     }
 
     fn frame(&self, ui: &Ui, title: &str, x_label: &str, y_label: &str) {
+        self.frame_with(ui, title, x_label, y_label, None);
+    }
+
+    /// [`Axes::frame`] with the y ticks given (a phase axis at multiples of 90°), or chosen.
+    fn frame_with(
+        &self,
+        ui: &Ui,
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        y_ticks: Option<&[f64]>,
+    ) {
         let p = ui.painter();
         let grid = Stroke::new(1.0, Color32::from_gray(225));
         let axis = Stroke::new(1.0, Color32::from_gray(90));
@@ -84,7 +96,11 @@ impl Axes {
                 text,
             );
         }
-        for t in nice_ticks(self.y.0, self.y.1, up) {
+        let y_ticks = match y_ticks {
+            Some(t) => t.to_vec(),
+            None => nice_ticks(self.y.0, self.y.1, up),
+        };
+        for t in y_ticks {
             let s = self.to_screen(self.x.0, t);
             p.line_segment(
                 [pos2(self.rect.left(), s.y), pos2(self.rect.right(), s.y)],
@@ -1081,11 +1097,12 @@ pub fn bode(
         x: (x0, x1),
         y: (-195.0, 195.0),
     };
-    px.frame(
+    px.frame_with(
         ui,
         "",
         &format!("Speed ({})", unit_label(unit)),
         "phase (°)",
+        Some(&[-180.0, -90.0, 0.0, 90.0, 180.0]),
     );
     let p = ui.painter_at(rect);
     let blue = palette::egui(palette::FORWARD);

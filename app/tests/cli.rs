@@ -1753,3 +1753,45 @@ k = [1e7, 1e7, 1e7, 0.0, 0.0, 0.0]
     let o = whirl(&["check", "assets/models/friswell_5_9_1.toml"]);
     assert!(!stderr(&o).contains("held fixed"), "{}", stderr(&o));
 }
+
+#[test]
+fn negative_values_out_paths_and_repeated_orders_get_their_own_answers() {
+    // A negative value reaches its own check instead of clap's "unexpected argument '-1'".
+    for (args, want) in [
+        (
+            &["modes", "--speed", "-100rpm"][..],
+            "--speed '-100rpm': speeds must not be negative",
+        ),
+        (&["modes", "--count", "-1"][..], "--count '-1'"),
+        (
+            &["render", "--phase", "-0.5", "--out", "x.png"][..],
+            "--phase '-0.5'",
+        ),
+        (
+            &["render", "--out", "assets"][..],
+            "give a file name ending in .png",
+        ),
+        (
+            &["render", "--view", "campbell", "--out", "c.gif"][..],
+            "the campbell view does not move",
+        ),
+        (
+            &[
+                "unbalance",
+                "assets/models/friswell_5_9_5_unbalance.toml",
+                "--operating",
+                "3600:3000rpm",
+            ][..],
+            "MIN must lie above 0 and below MAX",
+        ),
+    ] {
+        let o = whirl(args);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+    }
+    // An order given twice is one order: each root once.
+    let once = stdout(&whirl(&["critical", "--orders", "1"]));
+    let twice = stdout(&whirl(&["critical", "--orders", "1,1"]));
+    assert!(once.lines().count() > 3, "{once}");
+    assert_eq!(once, twice);
+}
