@@ -179,6 +179,11 @@ fn instability_onset_of_internal_damping() {
     );
     let curve = &c.curves[onsets[0].curve];
     assert_eq!(curve.points.last().unwrap().whirl, Whirl::Fw);
+    // Unstable from the onset to the top of the sweep, and nowhere below it.
+    let spans = analysis::unstable_ranges(&c);
+    assert_eq!(spans.len(), 1, "{spans:?}");
+    assert!(rel(spans[0].0, expected) < 5e-3, "{spans:?}");
+    assert_eq!(spans[0].1, 1000.0);
 }
 
 #[test]

@@ -1086,6 +1086,14 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
             .ok()
             .map(|r| r.probe(p).0[0])
     };
+    for (lo, hi) in unstable_within(&model, &system, &speeds) {
+        eprintln!(
+            "note: {}: the rotor is unstable from {lo:.1} to {hi:.1} rad/s (a mode has negative \
+             damping there; see `whirl campbell`): the steady response there is not what the \
+             machine does, any disturbance grows",
+            a.model.display()
+        );
+    }
     response_output(
         &model,
         &resp,
@@ -1098,6 +1106,25 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
         &bearing_force_table(&model, &resp),
         Vec::new(),
     )
+}
+
+/// The unstable speed ranges (rad/s) inside the span of `speeds`, from a 41-speed Campbell
+/// sweep of the 8 lowest modes over it (none when the sweep cannot be made).
+fn unstable_within(model: &FeModel, system: &System, speeds: &[f64]) -> Vec<(f64, f64)> {
+    let (Some(&lo), Some(&hi)) = (speeds.first(), speeds.last()) else {
+        return Vec::new();
+    };
+    if hi <= lo {
+        return Vec::new();
+    }
+    let grid: Vec<f64> = (0..=40).map(|i| lo + (hi - lo) * i as f64 / 40.0).collect();
+    let opts = analysis::CampbellOptions {
+        modes: 8,
+        ..Default::default()
+    };
+    analysis::campbell(model, system, &grid, &opts)
+        .map(|c| analysis::unstable_ranges(&c))
+        .unwrap_or_default()
 }
 
 fn frf(a: &FrfArgs) -> Result<String, Failure> {

@@ -1105,6 +1105,32 @@ pub fn bode(
         Some(&[-180.0, -90.0, 0.0, 90.0, 180.0]),
     );
     let p = ui.painter_at(rect);
+    // Where the rotor is unstable a steady response is not what it does: shaded, and said so.
+    let unstable = whirl_solver::analysis::unstable_ranges(&sweep.campbell);
+    for &(a, b) in &unstable {
+        let (a, b) = (unit.from_rad_s(a).max(x0), unit.from_rad_s(b).min(x1));
+        if b <= a {
+            continue;
+        }
+        for axes in [&ax, &px] {
+            let r = Rect::from_min_max(
+                pos2(axes.to_screen(a, 0.0).x, axes.rect.top()),
+                pos2(axes.to_screen(b, 0.0).x, axes.rect.bottom()),
+            );
+            p.rect_filled(r, 0.0, Color32::from_rgba_unmultiplied(220, 60, 40, 28));
+        }
+        p.text(
+            pos2(ax.to_screen(a, 0.0).x + 4.0, ax.rect.top() + 4.0),
+            Align2::LEFT_TOP,
+            format!(
+                "unstable from {:.0} {}: the steady response is not reached",
+                a,
+                unit_label(unit)
+            ),
+            FontId::proportional(11.0),
+            Color32::from_rgb(170, 40, 30),
+        );
+    }
     let blue = palette::egui(palette::FORWARD);
     for i in 1..resp.axis.len() {
         let (s0, s1) = (
@@ -1183,9 +1209,15 @@ pub fn bode(
     {
         let (x, _) = ax.from_screen(h);
         let i = nearest_index(&resp.axis, unit.to_rad_s(x));
+        let w = resp.axis[i];
+        let note = if unstable.iter().any(|&(a, b)| a <= w && w <= b) {
+            " (unstable here)"
+        } else {
+            ""
+        };
         response.on_hover_text_at_pointer(format!(
-            "{:.1} {}: {} {lu}, {:.1}°",
-            unit.from_rad_s(resp.axis[i]),
+            "{:.1} {}: {} {lu}, {:.1}°{note}",
+            unit.from_rad_s(w),
             unit_label(unit),
             significant(amp[i] * k, 4),
             lag_degrees(phase[i])

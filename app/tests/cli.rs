@@ -1795,3 +1795,34 @@ fn negative_values_out_paths_and_repeated_orders_get_their_own_answers() {
     assert!(once.lines().count() > 3, "{once}");
     assert_eq!(once, twice);
 }
+
+#[test]
+fn unbalance_says_where_the_rotor_is_unstable() {
+    // Internal damping: unstable above ω_n(1 + c_e/c_i) = 474.3 rad/s (SPEC §2).
+    let dir = temp_dir("unstable");
+    let path = dir.join("jid_u.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/jeffcott_internal_damping.toml"
+    ))
+    .expect("shipped model")
+        + "\n[[unbalances]]\nat = \"disk\"\nmass = 0.001\nradius = 0.1\nphase_deg = 0.0\n";
+    std::fs::write(&path, text).expect("write");
+    let o = whirl(&[
+        "unbalance",
+        path.to_str().unwrap(),
+        "--speeds",
+        "0:1000rad/s:201",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let at = err
+        .split("unstable from ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no note: {err}"));
+    assert!((at - 474.34).abs() < 0.005 * 474.34, "{err}");
+    let o = whirl(&["unbalance", "assets/models/friswell_5_9_5_unbalance.toml"]);
+    assert!(!stderr(&o).contains("unstable"), "{}", stderr(&o));
+}

@@ -1319,3 +1319,38 @@ fn the_editor_hides_and_a_pane_is_maximised_from_the_keyboard() {
     assert_eq!(h.state().maximised, None);
     assert!((width(&h) - four).abs() < 1.0);
 }
+
+#[test]
+fn the_bode_plot_shades_where_the_rotor_is_unstable() {
+    // The internal-damping Jeffcott rotor with an unbalance goes unstable at
+    // ω_n(1 + c_e/c_i) = 316.23 · 1.5 = 474.3 rad/s (SPEC §2): the amplitude plot is tinted from
+    // there to the top speed of 1000 rad/s, and not below.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/models/jeffcott_internal_damping.toml");
+    let text = std::fs::read_to_string(&path).expect("model")
+        + "\n[[unbalances]]\nat = \"disk\"\nmass = 0.001\nradius = 0.1\nphase_deg = 0.0\n";
+    let doc = whirl_solver::model::parse_document(&text, "jid_u.toml").expect("parses");
+    let mut app = WhirlApp::new(doc, None, Arc::new(|| {}));
+    app.anim.playing = false;
+    app.settings.speeds = (0..=50).map(|i| 20.0 * i as f64).collect();
+    app.resolve();
+    app.wait_for_solver(SOLVE);
+    let img = rendered(&mut app, View::Bode, [800, 500]);
+    let rect = app.response_rect.expect("drawn");
+    let top_half = egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), rect.center().y));
+    let area = whirl::plots::plot_area(top_half);
+    let onset = 316.227_766 * 1.5;
+    let x_of = |w: f64| area.left() + (w / 1000.0) as f32 * area.width();
+    // A background pixel of the plot (no curve, no grid line) at mid-height of the axes.
+    let tinted = |x: f32| {
+        let y = (area.top() + 0.3 * area.height()) as u32;
+        let c = img.get_pixel(x as u32, y).0;
+        c[0] as i32 - c[2] as i32 > 8
+    };
+    for w in [100.0, 300.0, 0.97 * onset] {
+        assert!(!tinted(x_of(w) + 3.0), "tinted at {w} rad/s");
+    }
+    for w in [1.03 * onset, 700.0, 950.0] {
+        assert!(tinted(x_of(w) + 3.0), "not tinted at {w} rad/s");
+    }
+}

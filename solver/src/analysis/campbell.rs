@@ -1676,6 +1676,52 @@ pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
     out
 }
 
+/// The speed ranges (rad/s, ascending, merged) where some tracked curve has negative damping:
+/// each from the speed where its σ crosses zero (interpolated between the steps, as
+/// [`instability_onsets`]) to where it crosses back, or to the last speed. A steady forced
+/// response there is not what the machine does: any disturbance grows.
+pub fn unstable_ranges(c: &Campbell) -> Vec<(f64, f64)> {
+    const MARGINAL: f64 = 1e-9;
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    let zero = |p: &CurvePoint, q: &CurvePoint| {
+        let t = -p.sigma / (q.sigma - p.sigma);
+        p.speed + t.clamp(0.0, 1.0) * (q.speed - p.speed)
+    };
+    for curve in &c.curves {
+        let pts = &curve.points;
+        let mut start: Option<f64> = None;
+        for (k, q) in pts.iter().enumerate() {
+            let unstable = q.zeta < -MARGINAL;
+            match (start, unstable) {
+                (None, true) => {
+                    start = Some(if k == 0 {
+                        q.speed
+                    } else {
+                        zero(&pts[k - 1], q)
+                    });
+                }
+                (Some(s0), false) if q.zeta > MARGINAL => {
+                    spans.push((s0, zero(&pts[k - 1], q)));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let (Some(s0), Some(last)) = (start, pts.last()) {
+            spans.push((s0, last.speed));
+        }
+    }
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut merged: Vec<(f64, f64)> = Vec::new();
+    for (a, b) in spans {
+        match merged.last_mut() {
+            Some(m) if a <= m.1 => m.1 = m.1.max(b),
+            _ => merged.push((a, b)),
+        }
+    }
+    merged
+}
+
 /// Where a tracked curve meets an excitation order line ω = n·Ω.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OrderCrossing {
