@@ -1771,7 +1771,7 @@ fn decimated(t: &[f64], x: &[f64], per: usize) -> Vec<(f64, f64)> {
 /// Harmonic-balance sweeps up and down: the largest excursion of the probe over a period.
 pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let (rect, _) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
-    let Some([(su, au), (sd, ad)]) = &ex.harmonic else {
+    let Some([(su, au, ju), (sd, ad, jd)]) = &ex.harmonic else {
         ui.painter().text(
             rect.center(),
             Align2::CENTER_CENTER,
@@ -1806,16 +1806,32 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         &format!("amplitude ({lu})"),
     );
     let p = ui.painter_at(ax.rect);
-    for (s, a, c, w) in [
-        (su, au, palette::egui(palette::FORWARD), 3.0),
-        (sd, ad, palette::egui(palette::BACKWARD), 1.8),
+    for (s, a, jumps, c, w) in [
+        (su, au, ju, palette::egui(palette::FORWARD), 3.0),
+        (sd, ad, jd, palette::egui(palette::BACKWARD), 1.8),
     ] {
-        let pts: Vec<Pos2> = s
-            .iter()
-            .zip(a)
-            .map(|(s, a)| ax.to_screen(unit.from_rad_s(*s), a * k))
-            .collect();
-        p.add(Shape::line(pts, Stroke::new(w, c)));
+        // Each branch as a joined line; a jump between two speeds is drawn where it happens,
+        // as a step: each side's branch carried to the midpoint, and a dashed drop between.
+        let at = |i: usize| ax.to_screen(unit.from_rad_s(s[i]), a[i] * k);
+        let mut run: Vec<Pos2> = Vec::new();
+        for i in 0..s.len().min(a.len()) {
+            let jumped = i > 0 && jumps.contains(&(s[i - 1], s[i]));
+            if jumped {
+                let mid = unit.from_rad_s(0.5 * (s[i - 1] + s[i]));
+                let (y0, y1) = (a[i - 1] * k, a[i] * k);
+                run.push(ax.to_screen(mid, y0));
+                p.add(Shape::line(std::mem::take(&mut run), Stroke::new(w, c)));
+                p.extend(Shape::dashed_line(
+                    &[ax.to_screen(mid, y0), ax.to_screen(mid, y1)],
+                    Stroke::new(1.5, c),
+                    5.0,
+                    4.0,
+                ));
+                run.push(ax.to_screen(mid, y1));
+            }
+            run.push(at(i));
+        }
+        p.add(Shape::line(run, Stroke::new(w, c)));
     }
 }
 

@@ -126,11 +126,16 @@ pub struct Extras {
     /// Waterfall: window centre speeds (rad/s), frequencies (rad/s), amplitude [window][freq].
     pub waterfall: Option<Waterfall>,
     /// Harmonic balance up and down: (speeds, amplitude) each.
-    pub harmonic: Option<[(Vec<f64>, Vec<f64>); 2]>,
+    pub harmonic: Option<[HbBranch; 2]>,
     /// Unbalance-response peaks of the probe over the sweep's range, refined between the
     /// samples (peak and half-power speeds solved for, not interpolated).
     pub peaks: Option<Vec<Peak>>,
 }
+
+/// A harmonic-balance sweep in ascending speed: speeds (rad/s), peak displacement of the probe
+/// (m), and the jumps as the pairs of neighbouring speeds between which the sweep went from one
+/// branch to another (the solver's `jumps`).
+pub type HbBranch = (Vec<f64>, Vec<f64>, Vec<(f64, f64)>);
 
 /// Window centre speeds (rad/s), frequencies (rad/s), amplitude per window and frequency (m).
 pub type Waterfall = (Vec<f64>, Vec<f64>, Vec<Vec<f64>>);
@@ -656,7 +661,7 @@ pub enum WireReply {
         /// Waterfall.
         waterfall: Option<Waterfall>,
         /// Harmonic balance up and down.
-        harmonic: Option<[(Vec<f64>, Vec<f64>); 2]>,
+        harmonic: Option<[HbBranch; 2]>,
         /// Refined unbalance-response peaks.
         peaks: Option<Vec<Peak>>,
     },
@@ -1096,15 +1101,21 @@ pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::C
             harmonic_balance(&model, &system, speeds, &opts)
                 .ok()
                 .map(|r| {
-                    let mut pts: Vec<(f64, f64)> = r
-                        .response
-                        .axis
+                    let axis = &r.response.axis;
+                    let mut pts: Vec<(f64, f64)> = axis
                         .iter()
                         .zip(&r.response.harmonics)
                         .map(|(w, hs)| (*w, peak_over_period(hs, p.node * 6 + p.dir)))
                         .collect();
                     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    pts.into_iter().unzip::<f64, f64, Vec<f64>, Vec<f64>>()
+                    let jumps: Vec<(f64, f64)> = r
+                        .jumps
+                        .iter()
+                        .filter(|&&i| i > 0 && i < axis.len())
+                        .map(|&i| (axis[i - 1].min(axis[i]), axis[i - 1].max(axis[i])))
+                        .collect();
+                    let (s, a): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+                    (s, a, jumps)
                 })
         };
         if let (Some(up), Some(down)) = (run(Direction::Up), run(Direction::Down)) {

@@ -1354,3 +1354,48 @@ fn the_bode_plot_shades_where_the_rotor_is_unstable() {
         assert!(tinted(x_of(w) + 3.0), "not tinted at {w} rad/s");
     }
 }
+
+#[test]
+fn a_harmonic_balance_jump_is_drawn_as_a_drop_at_its_speed() {
+    // Zu & Ji's cubic bearings: the sweep down jumps between two neighbouring speeds. The jump is
+    // drawn as a dashed drop at their midpoint spanning both branches' amplitudes, not as a
+    // sloped segment (which crossed that column over a few pixels only).
+    let mut app = solved_model("zu_ji_cubic.toml");
+    app.settings.speeds = (0..=50).map(|i| 6.0 * i as f64).collect();
+    app.resolve();
+    app.wait_for_solver(SOLVE);
+    let size = [800u32, 500];
+    let img = rendered(&mut app, View::Harmonic, size);
+    let ex = app.extras.clone().expect("extras");
+    let [up, down] = ex.harmonic.clone().expect("harmonic balance");
+    let (s, a, jumps) = &down;
+    let &(lo, hi) = jumps.first().expect("the sweep down jumps");
+    let i = s
+        .iter()
+        .position(|v| *v == hi)
+        .expect("jump speed in the sweep");
+    let area = whirl::plots::plot_area(egui::Rect::from_min_size(
+        egui::Pos2::ZERO,
+        egui::vec2(size[0] as f32, size[1] as f32),
+    ));
+    let top = up.1.iter().chain(a).copied().fold(0.0, f64::max);
+    let x0 = up.0[0];
+    let x1 = *up.0.last().expect("speeds");
+    let x = area.left() + ((0.5 * (lo + hi) - x0) / (x1 - x0)) as f32 * area.width();
+    let y_of = |v: f64| area.bottom() - (v / (1.1 * top)) as f32 * area.height();
+    let (ya, yb) = (y_of(a[i - 1]), y_of(a[i]));
+    let (y0, y1) = (ya.min(yb) as u32 + 3, ya.max(yb) as u32 - 3);
+    let column = |x: u32| {
+        (y0..y1)
+            .filter(|&y| near(img.get_pixel(x, y).0, palette::BACKWARD, 60))
+            .count()
+    };
+    let best = (x as u32 - 1..=x as u32 + 1).map(column).max().unwrap_or(0);
+    assert!(
+        best as f32 >= 0.4 * (y1 - y0) as f32,
+        "{best} of {} px between {:.2e} and {:.2e} m at x = {x:.1}",
+        y1 - y0,
+        a[i - 1],
+        a[i]
+    );
+}
