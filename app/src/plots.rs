@@ -218,6 +218,22 @@ pub fn whirl_color(w: Whirl) -> Color32 {
     }
 }
 
+/// The whirl labels of the tracked curves of a sweep, each once.
+fn whirls_present(sweep: &Sweep) -> Vec<Whirl> {
+    let mut out: Vec<Whirl> = Vec::new();
+    for w in sweep
+        .campbell
+        .curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.whirl))
+    {
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    }
+    out
+}
+
 /// A log dec mapped onto a blue (well damped) – red (unstable) scale.
 pub fn logdec_color(d: f64) -> Color32 {
     let t = (d / 0.5).clamp(-1.0, 1.0) as f32;
@@ -322,9 +338,17 @@ pub fn campbell(
                 Stroke::new(2.0, color),
             );
         }
+        // Every 6 px along the curve, so that a segment crossing a corner between two speeds
+        // counts there too.
+        for w in cv.points.windows(2) {
+            let a = ax.to_screen(u.from_rad_s(w[0].speed), u.from_rad_s(w[0].wd));
+            let b = ax.to_screen(u.from_rad_s(w[1].speed), u.from_rad_s(w[1].wd));
+            let n = ((b - a).length() / 6.0).ceil().clamp(1.0, 400.0) as usize;
+            ink.extend((0..n).map(|k| a + (b - a) * (k as f32 / n as f32)));
+        }
         ink.extend(
             cv.points
-                .iter()
+                .last()
                 .map(|pt| ax.to_screen(u.from_rad_s(pt.speed), u.from_rad_s(pt.wd))),
         );
     }
@@ -377,7 +401,15 @@ pub fn campbell(
         labels.take(r);
         clip.galley(r.min, name, Color32::from_gray(80));
     }
-    let legend_at = legend(ui, ax.rect, style.by_log_dec, &ink, &labels.taken);
+    let present = whirls_present(sweep);
+    let legend_at = legend(
+        ui,
+        ax.rect,
+        style.by_log_dec,
+        Some(&present),
+        &ink,
+        &labels.taken,
+    );
     labels.take(legend_at);
     // Right to left: of two markers a few pixels apart, the right one takes the place to the
     // right of it and the left one the place to its left, so the labels read in order.
@@ -702,7 +734,15 @@ fn interpolate_wd(cv: &whirl_solver::analysis::Curve, speed: f64) -> f64 {
 /// Draws the curve legend in the corner of `plot` that covers the fewest `ink` points (curve
 /// points, order lines, markers) and none of the `keep` rects (labels) where it can, top left
 /// on a tie; returns the rect it took (none on a plot too small for it).
-fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) -> Rect {
+/// The whirl labels of `shown` (every one when None) go into the legend; by log dec its scale.
+fn legend(
+    ui: &Ui,
+    plot: Rect,
+    by_log_dec: bool,
+    shown: Option<&[Whirl]>,
+    ink: &[Pos2],
+    keep: &[Rect],
+) -> Rect {
     let p = ui.painter();
     let items: Vec<(&str, Color32)> = if by_log_dec {
         vec![
@@ -711,34 +751,50 @@ fn legend(ui: &Ui, plot: Rect, by_log_dec: bool, ink: &[Pos2], keep: &[Rect]) ->
             ("unstable", logdec_color(-0.5)),
         ]
     } else {
-        vec![
-            ("forward", whirl_color(Whirl::Fw)),
-            ("backward", whirl_color(Whirl::Bw)),
-            ("mixed", whirl_color(Whirl::Mx)),
-            ("planar", whirl_color(Whirl::Ln)),
-            ("axial/torsional", whirl_color(Whirl::Ax)),
+        let has = |ws: &[Whirl]| shown.is_none_or(|s| s.iter().any(|w| ws.contains(w)));
+        [
+            ("forward", &[Whirl::Fw, Whirl::Fp][..]),
+            ("backward", &[Whirl::Bw, Whirl::Bp][..]),
+            ("mixed", &[Whirl::Mx][..]),
+            ("planar", &[Whirl::Ln][..]),
+            ("axial/torsional", &[Whirl::Ax, Whirl::Tr][..]),
         ]
+        .into_iter()
+        .filter(|(_, ws)| has(ws))
+        .map(|(name, ws)| (name, whirl_color(ws[0])))
+        .collect()
     };
+    if items.is_empty() {
+        return Rect::NOTHING;
+    }
     let size = vec2(120.0, 16.0 * items.len() as f32 + 6.0);
     // A plot too small to spare the room goes without (its curves' hover tells their whirl).
     if plot.width() < 3.0 * size.x || plot.height() < 3.0 * size.y {
         return Rect::NOTHING;
     }
     let inner = plot.shrink(4.0);
-    let bg = [
-        Align2::LEFT_TOP,
-        Align2::RIGHT_TOP,
-        Align2::RIGHT_BOTTOM,
-        Align2::LEFT_BOTTOM,
-    ]
-    .into_iter()
-    .map(|corner| corner.align_size_within_rect(size, inner))
-    .min_by_key(|r| {
-        let cover = r.expand(4.0);
-        let hidden = keep.iter().filter(|k| k.intersects(cover)).count();
-        1000 * hidden + ink.iter().filter(|&&q| cover.contains(q)).count()
-    })
-    .expect("four corners");
+    // The four corners first, then places along the edges and across the middle, which are
+    // taken only where they hide fewer points than any corner by more than a few.
+    let corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    let others = (0..7)
+        .flat_map(|j| (0..7).map(move |i| (i as f32 / 6.0, j as f32 / 6.0)))
+        .filter(|f| !corners.contains(f));
+    let room = inner.size() - size;
+    let bg = corners
+        .into_iter()
+        .map(|f| (f, 0))
+        .chain(others.map(|f| (f, 4)))
+        .map(|((fx, fy), cost)| {
+            let r = Rect::from_min_size(inner.min + vec2(fx * room.x, fy * room.y), size);
+            (r, cost)
+        })
+        .min_by_key(|(r, cost)| {
+            let cover = r.expand(4.0);
+            let hidden = keep.iter().filter(|k| k.intersects(cover)).count();
+            1000 * hidden + ink.iter().filter(|&&q| cover.contains(q)).count() + cost
+        })
+        .map(|(r, _)| r)
+        .expect("candidate places");
     p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 170));
     let x = bg.left() + 4.0;
     let mut y = bg.top() + 4.0;
@@ -834,7 +890,15 @@ pub fn stability(
         // (Small enough for the onset's own label to sit beside it.)
         labels.marker(pt, 11.0, &mut ink);
     }
-    labels.take(legend(ui, ax.rect, false, &ink, &labels.taken));
+    let present = whirls_present(sweep);
+    labels.take(legend(
+        ui,
+        ax.rect,
+        false,
+        Some(&present),
+        &ink,
+        &labels.taken,
+    ));
     for &(pt, speed) in &onsets {
         onset_marker(&p, pt);
         let text = p.layout_no_wrap(
@@ -2155,21 +2219,36 @@ mod tests {
         let ctx = egui::Context::default();
         let plot = Rect::from_min_max(pos2(50.0, 30.0), pos2(650.0, 430.0));
         let mut got = Vec::new();
+        let mut corners: Vec<Pos2> = Vec::new();
         let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
             // Ink along the top and the right edge: the legend goes to the bottom left.
             let top: Vec<Pos2> = (0..60)
                 .map(|k| pos2(55.0 + 10.0 * k as f32, 45.0))
                 .chain((0..10).map(|k| pos2(640.0, 40.0 + 40.0 * k as f32)))
                 .collect();
-            got.push(legend(ui, plot, false, &top, &[]));
+            got.push(legend(ui, plot, false, None, &top, &[]));
             // A label in the bottom left as well: the bottom right is free.
             let label = Rect::from_min_size(pos2(60.0, 400.0), vec2(40.0, 12.0));
-            got.push(legend(ui, plot, false, &top, &[label]));
+            got.push(legend(ui, plot, false, None, &top, &[label]));
             // Nothing anywhere: top left.
-            got.push(legend(ui, plot, false, &[], &[]));
+            got.push(legend(ui, plot, false, None, &[], &[]));
             // A plot not three legends wide: none.
             let small = Rect::from_min_size(plot.min, vec2(300.0, 400.0));
-            got.push(legend(ui, small, false, &[], &[]));
+            got.push(legend(ui, small, false, None, &[], &[]));
+            // Curves through all four corners, none through the middle: the legend goes
+            // where it hides none of them.
+            corners = (0..40)
+                .flat_map(|k| {
+                    let t = k as f32 / 39.0;
+                    [
+                        pos2(50.0 + 200.0 * t, 40.0 + 100.0 * t),
+                        pos2(650.0 - 200.0 * t, 40.0 + 100.0 * t),
+                        pos2(50.0 + 200.0 * t, 425.0 - 100.0 * t),
+                        pos2(650.0 - 200.0 * t, 425.0 - 100.0 * t),
+                    ]
+                })
+                .collect();
+            got.push(legend(ui, plot, false, None, &corners, &[]));
         });
         // (The font atlas this first pass made is not for any renderer.)
         out.textures_delta.clear();
@@ -2178,5 +2257,10 @@ mod tests {
         assert_eq!(got[1].right_bottom(), inner.right_bottom(), "{:?}", got[1]);
         assert_eq!(got[2].left_top(), inner.left_top(), "{:?}", got[2]);
         assert!(!got[3].is_positive(), "{:?}", got[3]);
+        assert!(
+            !corners.iter().any(|q| got[4].expand(4.0).contains(*q)),
+            "{:?} hides curve points",
+            got[4]
+        );
     }
 }
