@@ -1928,10 +1928,12 @@ impl WhirlApp {
         Some(mesh)
     }
 
+    /// A mode as the picker names it: numbered from 1, as `whirl modes` and `--mode` number it.
     fn mode_line(&self, i: usize, md: &Mode) -> String {
         let fu = freq_label(self.unit);
         format!(
-            "{i}: {} {:.2} {fu}, ζ {}",
+            "{}: {} {:.2} {fu}, ζ {}",
+            i + 1,
             md.whirl,
             self.unit.from_rad_s(md.wd),
             plots::fixed(md.zeta, 4)
@@ -2144,7 +2146,7 @@ impl WhirlApp {
             ui.end_row();
             for (i, md) in m.modes.modes.iter().enumerate() {
                 let selected = i == self.selected_mode;
-                if ui.selectable_label(selected, i.to_string()).clicked() {
+                if ui.selectable_label(selected, (i + 1).to_string()).clicked() {
                     self.selected_mode = i;
                     self.mode_picked = true;
                     self.scene_cache = None;

@@ -298,7 +298,8 @@ struct RenderArgs {
     /// and shape views show the nearest speed of their response sweep, named in their title.
     #[arg(long, allow_hyphen_values = true)]
     speed: Option<String>,
-    /// Index of the mode shown at that speed (default: the first forward mode).
+    /// Number of the mode shown at that speed, from 1 as `whirl modes` lists them (default: the
+    /// first forward mode).
     #[arg(long, allow_hyphen_values = true)]
     mode: Option<String>,
     /// Animation phase as a fraction of a whirl period, 0 to 1.
@@ -1808,11 +1809,16 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
         req.speed = Some(speed_arg("--speed", s, Quantity::Speed)?);
     }
     if let Some(m) = &a.mode {
-        req.mode = Some(m.trim().parse::<usize>().map_err(|_| {
-            user(format!(
-                "error: --mode '{m}': expected a mode index (0, 1, ...)"
-            ))
-        })?);
+        // Numbered from 1, as `whirl modes` numbers them.
+        req.mode = match m.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Some(n - 1),
+            _ => {
+                return Err(user(format!(
+                    "error: --mode '{m}': expected a mode number (1, 2, ...; as `whirl modes` \
+                     numbers them)"
+                )));
+            }
+        };
     }
     req.phase = a
         .phase

@@ -133,8 +133,8 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
     match req.mode {
         Some(m) if m >= count => {
             return Err(RenderError::User(format!(
-                "--mode {m}: there are {count} modes at this speed (0 to {})",
-                count.saturating_sub(1)
+                "--mode {}: there are {count} modes at this speed (1 to {count})",
+                m + 1
             )));
         }
         Some(m) => app.selected_mode = m,

@@ -1826,3 +1826,23 @@ fn unbalance_says_where_the_rotor_is_unstable() {
     let o = whirl(&["unbalance", "assets/models/friswell_5_9_5_unbalance.toml"]);
     assert!(!stderr(&o).contains("unstable"), "{}", stderr(&o));
 }
+
+#[test]
+fn render_numbers_modes_from_one_as_modes_does() {
+    let o = whirl(&["render", "--mode", "0", "--out", "x.png"]);
+    assert!(
+        stderr(&o).contains("expected a mode number (1, 2, ..."),
+        "{}",
+        stderr(&o)
+    );
+    let dir = temp_dir("mode-number");
+    let out = dir.join("m.png");
+    let o = whirl(&["render", "--mode", "99", "--out", out.to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("--mode 99: there are 8 modes at this speed (1 to 8)"),
+        "{}",
+        stderr(&o)
+    );
+    let o = whirl(&["render", "--mode", "8", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
