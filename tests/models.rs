@@ -300,3 +300,81 @@ k = [1e7, 1e7, 1e7, 0.0, 0.0, 0.0]
     // No mode of this damped, grounded model grows.
     assert!(a.modes.iter().all(|m| m.zeta > -1e-9), "{:?}", a.modes);
 }
+
+/// A repeated eigenvalue's two shapes span a plane that, on an isotropic rotor, holds one
+/// forward and one backward circular orbit; they are reported as those two, not as two planar
+/// (LN) shapes the solver happened to pick: the Jeffcott rotor at ω_n = √(k/m) at every speed
+/// (no gyroscopic terms), and Friswell 5.9.1 / 5.9.5 at rest (dense and sparse alike, on the
+/// validation table's frequencies); the Jeffcott critical speed is one forward and one
+/// backward root at √(k/m).
+#[test]
+fn a_repeated_pair_of_an_isotropic_rotor_is_one_forward_and_one_backward_circle() {
+    use whirl_solver::analysis::{Method, ModeOptions, Whirl, critical_speeds, modes};
+    let circular = |m: &Mode| {
+        m.orbits
+            .iter()
+            .filter(|o| o.major() > 1e-6)
+            .all(|o| o.minor() > (1.0 - 1e-6) * o.major())
+    };
+    let (_, model, system) = load("jeffcott");
+    let wn = (1e6f64 / 10.0).sqrt();
+    for speed in [0.0, 100.0, 1000.0] {
+        let ms = modes_at(&model, &system, speed);
+        let lateral: Vec<&Mode> = ms.modes.iter().filter(|m| !m.rigid_body).collect();
+        assert_eq!(lateral.len(), 2);
+        let mut labels: Vec<Whirl> = lateral.iter().map(|m| m.whirl).collect();
+        labels.sort_by_key(|w| w.as_str());
+        assert_eq!(labels, vec![Whirl::Bw, Whirl::Fw], "at {speed} rad/s");
+        for m in &lateral {
+            assert!(rel(m.wd, wn) < 1e-9);
+            assert!(circular(m), "{:?}", m.orbits);
+        }
+    }
+    let crit = critical_speeds(&model, &system, &[1.0], 1000.0).unwrap();
+    let mut labels: Vec<Whirl> = crit.iter().map(|c| c.whirl).collect();
+    labels.sort_by_key(|w| w.as_str());
+    assert_eq!(labels, vec![Whirl::Bw, Whirl::Fw], "{crit:?}");
+    assert!(crit.iter().all(|c| rel(c.speed, wn) < 1e-9));
+
+    let reference = friswell_reference();
+    for case in ["friswell_5_9_1", "friswell_5_9_5"] {
+        let want: Vec<f64> = reference["case"][case]["rpm0"]["wd"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        let (_, model, system) = load(case);
+        for method in [Method::Dense, Method::Sparse] {
+            let opts = ModeOptions {
+                count: Some(12),
+                method,
+                ..ModeOptions::default()
+            };
+            let ms = modes(&model, &system, 0.0, &opts).unwrap();
+            let lateral: Vec<&Mode> = ms
+                .modes
+                .iter()
+                .filter(|m| !m.rigid_body && !matches!(m.whirl, Whirl::Tr | Whirl::Ax))
+                .take(6)
+                .collect();
+            for (k, pair) in lateral.chunks(2).enumerate() {
+                let mut labels: Vec<Whirl> = pair.iter().map(|m| m.whirl).collect();
+                labels.sort_by_key(|w| w.as_str());
+                assert_eq!(
+                    labels,
+                    vec![Whirl::Bw, Whirl::Fw],
+                    "{case} {method:?} pair {k}"
+                );
+                for m in pair {
+                    assert!(
+                        rel(m.wd, want[2 * k]) < 5e-4,
+                        "{case}: {} vs {}",
+                        m.wd,
+                        want[2 * k]
+                    );
+                }
+            }
+        }
+    }
+}

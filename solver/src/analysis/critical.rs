@@ -41,6 +41,41 @@ fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
     }
 }
 
+/// A synchronous root repeated twice (an isotropic rotor without gyroscopic terms, whose
+/// forward and backward roots coincide) has any two shapes of one plane: they are turned into
+/// the forward and the backward circular shapes where the plane holds both (as `modes` does).
+fn circular_roots(model: &FeModel, system: &System, roots: &mut [(c64, Vec<c64>)]) {
+    let close = |x: c64, y: c64| (x - y).norm() <= 1e-6 * x.norm();
+    for k in 0..roots.len() {
+        for l in k + 1..roots.len() {
+            let (w, v) = (roots[k].0, roots[l].0);
+            let others = roots
+                .iter()
+                .enumerate()
+                .filter(|(m, r)| *m != k && *m != l && close(w, r.0))
+                .count();
+            if !close(w, v) || others > 0 {
+                continue;
+            }
+            if let Some(t) =
+                super::modes::circular_combination(model, system, &roots[k].1, &roots[l].1)
+            {
+                let turn = |c: usize| -> Vec<c64> {
+                    roots[k]
+                        .1
+                        .iter()
+                        .zip(&roots[l].1)
+                        .map(|(x, y)| *x * t[0][c] + *y * t[1][c])
+                        .collect()
+                };
+                let (a, b) = (turn(0), turn(1));
+                roots[k].1 = a;
+                roots[l].1 = b;
+            }
+        }
+    }
+}
+
 /// The modal assurance criterion |aᴴb|² / (|a|²|b|²) of two shapes: 1 for the same shape.
 fn mac(a: &[c64], b: &[c64]) -> f64 {
     let dot = a
@@ -352,7 +387,8 @@ pub fn critical_speeds_with(
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
     let mut found: Vec<(f64, c64, Vec<c64>)> = Vec::new();
     for &order in orders {
-        let roots = roots_at(order, 0.0)?;
+        let mut roots = roots_at(order, 0.0)?;
+        circular_roots(model, system, &mut roots);
         for (mut w, mut q) in roots {
             if w.re <= rigid || w.re.is_nan() {
                 continue;

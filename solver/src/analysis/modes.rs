@@ -478,7 +478,9 @@ pub(crate) fn modes_with_matrices(
         .unwrap_or_else(|| eigen::sparse_frequency_scale(&sm.m, &sm.k));
     if opts.method == Method::Sparse {
         let nev = opts.count.unwrap_or(12).min(n);
-        for p in sparse_pairs(system, sm, scale, nev, cache)? {
+        let mut pairs = sparse_pairs(system, sm, scale, nev, cache)?;
+        circular_pairs(model, system, n, &mut pairs);
+        for p in pairs {
             let q: Vec<c64> = p.right[..n].to_vec();
             out.push(make_mode(model, system, sm, p, q, k_norm, opts));
         }
@@ -488,9 +490,13 @@ pub(crate) fn modes_with_matrices(
         }
         let (m, c, k) = (dense(&sm.m), dense(&sm.c), dense(&sm.k));
         let pencil = Pencil::new(&m, &c, &k, scale);
-        let pairs = eigen::dense_eigenpairs(&pencil)?;
         let rigid_tol = 1e-6 * scale;
-        for p in pairs.into_iter().filter(|p| p.lambda.norm() > rigid_tol) {
+        let mut pairs: Vec<StatePair> = eigen::dense_eigenpairs(&pencil)?
+            .into_iter()
+            .filter(|p| p.lambda.norm() > rigid_tol)
+            .collect();
+        circular_pairs(model, system, n, &mut pairs);
+        for p in pairs {
             let q: Vec<c64> = p.right[..n].to_vec();
             out.push(make_mode(model, system, sm, p, q, k_norm, opts));
         }
@@ -515,6 +521,111 @@ pub(crate) fn modes_with_matrices(
         clamped_bearings: sm.clamped_bearings.clone(),
         scale,
     })
+}
+
+/// Eigenvalues this close (relative) are one repeated eigenvalue.
+const REPEATED: f64 = 1e-6;
+
+/// The eigenvectors of an eigenvalue repeated twice (an isotropic rotor at rest, or one without
+/// gyroscopic terms at any speed) are any two independent combinations of one plane: the
+/// solver's pick is arbitrary, and usually two planar (LN) shapes. Where the plane holds a
+/// forward and a backward circular orbit, the pair is turned into those two (right vectors
+/// by T, left vectors by T⁻ᴴ, so that ψᴴBφ is unchanged), as the Campbell sweep and every
+/// rotordynamics tool label such a pair. Pairs whose plane holds no such two are kept.
+pub(crate) fn circular_pairs(model: &FeModel, system: &System, n: usize, pairs: &mut [StatePair]) {
+    let mut order: Vec<usize> = (0..pairs.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (x, y) = (pairs[a].lambda, pairs[b].lambda);
+        x.im.total_cmp(&y.im).then(x.re.total_cmp(&y.re))
+    });
+    let lambdas: Vec<c64> = pairs.iter().map(|p| p.lambda).collect();
+    let near = |a: usize, b: usize| {
+        let (x, y) = (lambdas[a], lambdas[b]);
+        (x - y).norm() <= REPEATED * x.norm()
+    };
+    let mut k = 0;
+    while k + 1 < order.len() {
+        let (i, j) = (order[k], order[k + 1]);
+        let third =
+            (k + 2 < order.len() && near(j, order[k + 2])) || (k > 0 && near(order[k - 1], i));
+        if !near(i, j) || third {
+            k += 1;
+            continue;
+        }
+        let (qi, qj) = (&pairs[i].right[..n], &pairs[j].right[..n]);
+        if let Some(t) = circular_combination(model, system, qi, qj) {
+            let turn = |a: &[c64], b: &[c64], m: [[c64; 2]; 2]| -> [Vec<c64>; 2] {
+                [0, 1].map(|c| {
+                    a.iter()
+                        .zip(b)
+                        .map(|(x, y)| *x * m[0][c] + *y * m[1][c])
+                        .collect()
+                })
+            };
+            // T⁻ᴴ for the left vectors.
+            let det = t[0][0] * t[1][1] - t[0][1] * t[1][0];
+            let inv = [
+                [t[1][1] / det, -t[0][1] / det],
+                [-t[1][0] / det, t[0][0] / det],
+            ];
+            let inv_h = [
+                [inv[0][0].conj(), inv[1][0].conj()],
+                [inv[0][1].conj(), inv[1][1].conj()],
+            ];
+            let [ri, rj] = turn(&pairs[i].right, &pairs[j].right, t);
+            let [li, lj] = turn(&pairs[i].left, &pairs[j].left, inv_h);
+            (pairs[i].right, pairs[j].right) = (ri, rj);
+            (pairs[i].left, pairs[j].left) = (li, lj);
+        }
+        k += 2;
+    }
+}
+
+/// For two shapes `q1`, `q2` (reduced DOFs) of one repeated eigenvalue, the combination
+/// T (new shape c = Σ_r q_r·T[r][c]) whose first column is the forward and second the backward
+/// circular orbit at the rotor node where the pair moves most sideways; None when the pair's
+/// plane holds no such two (its shapes then whirl alike there) or no rotor node moves.
+pub(crate) fn circular_combination(
+    model: &FeModel,
+    system: &System,
+    q1: &[c64],
+    q2: &[c64],
+) -> Option<[[c64; 2]; 2]> {
+    let (f1, f2) = (system.dofs.expand(q1), system.dofs.expand(q2));
+    let i = c64::new(0.0, 1.0);
+    // (za, zb) of a shape at a node in its rotor's lateral axes.
+    let lateral = |f: &[c64], node: usize, fr: &crate::model::RotorFrame| {
+        let at = |v: [f64; 3]| (0..3).fold(c64::new(0.0, 0.0), |s, d| s + f[node * 6 + d] * v[d]);
+        (at(fr.a), at(fr.b))
+    };
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (r, rotor) in model.rotors.iter().enumerate() {
+        for &node in &rotor.nodes {
+            let (a1, b1) = lateral(&f1, node, &rotor.frame);
+            let (a2, b2) = lateral(&f2, node, &rotor.frame);
+            let size = a1.norm_sqr() + b1.norm_sqr() + a2.norm_sqr() + b2.norm_sqr();
+            if best.is_none_or(|b| size > b.0) {
+                best = Some((size, r, node));
+            }
+        }
+    }
+    let (size, r, node) = best?;
+    if size <= 0.0 {
+        return None;
+    }
+    let frame = &model.rotors[r].frame;
+    let (a1, b1) = lateral(&f1, node, frame);
+    let (a2, b2) = lateral(&f2, node, frame);
+    // Forward about e (a → b): zb = −i·za, so zb + i·za vanishes; backward: zb − i·za.
+    let (fw1, fw2) = (b1 + i * a1, b2 + i * a2);
+    let (bw1, bw2) = (b1 - i * a1, b2 - i * a2);
+    let t = [[fw2, bw2], [-fw1, -bw1]];
+    let det = t[0][0] * t[1][1] - t[0][1] * t[1][0];
+    let scale = (fw1.norm() + fw2.norm()) * (bw1.norm() + bw2.norm());
+    if det.norm() <= 1e-6 * scale || scale == 0.0 {
+        return None;
+    }
+    Some(t)
 }
 
 /// Rigid-body modes: the null space of K̃ (λ = 0 ⇔ K̃q = 0), in the basis that diagonalises
