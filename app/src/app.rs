@@ -1967,8 +1967,24 @@ impl WhirlApp {
                     .criticals
                     .iter()
                     .enumerate()
-                    .filter(|(i, c)| c.order == 1.0 && !off.contains(i))
+                    .filter(|(i, c)| {
+                        c.order == 1.0 && !off.contains(i) && !plots::axial_or_torsional(c.whirl)
+                    })
                     .map(|(_, c)| self.unit.from_rad_s(c.speed))
+                    .collect();
+                let twist: Vec<String> = s
+                    .criticals
+                    .iter()
+                    .filter(|c| plots::axial_or_torsional(c.whirl))
+                    .map(|c| {
+                        format!(
+                            "{}X {:.0} {} {}",
+                            plots::fmt_tick(c.order),
+                            self.unit.from_rad_s(c.speed),
+                            unit_label(self.unit),
+                            c.whirl
+                        )
+                    })
                     .collect();
                 let crit: Vec<String> = all.iter().take(SHOWN).map(|v| format!("{v:.0}")).collect();
                 let more = match all.len().saturating_sub(SHOWN) {
@@ -1984,6 +2000,15 @@ impl WhirlApp {
                         unit_label(self.unit)
                     )
                 });
+                if !twist.is_empty() {
+                    ui.label(format!("· {} axial/torsional", twist.len()))
+                        .on_hover_text(format!(
+                            "Critical speeds of axial and torsional modes (grey markers): an \
+                             unbalance, a lateral force, does not excite them; an axial or \
+                             torsional excitation at that order would.\n{}",
+                            twist.join("\n")
+                        ));
+                }
                 if !off.is_empty() {
                     let roots: Vec<String> = off
                         .iter()

@@ -417,9 +417,11 @@ pub fn campbell(
     by_x.sort_by(|a, b| b.1.x.total_cmp(&a.1.x));
     for &(m, pt) in &by_x {
         // A crossing with no synchronous root beside it (a heavily damped mode) in grey.
+        // A crossing with no synchronous root beside it (a heavily damped mode), and an axial
+        // or torsional critical speed (which an unbalance does not excite), in grey.
         let ink = match m {
-            Marker::Critical(_) => Color32::BLACK,
-            Marker::Crossing(_) => Color32::from_gray(110),
+            Marker::Critical(i) if !axial_or_torsional(sweep.criticals[i].whirl) => Color32::BLACK,
+            _ => Color32::from_gray(110),
         };
         clip.circle_stroke(pt, 5.0, Stroke::new(1.5, ink));
         let text = p.layout_no_wrap(
@@ -646,6 +648,11 @@ fn crossing_tooltip(sweep: &Sweep, k: usize, u: SpeedUnit) -> String {
 }
 
 /// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
+/// An axial or torsional mode: an unbalance, a lateral force, does not excite it.
+pub fn axial_or_torsional(w: Whirl) -> bool {
+    matches!(w, Whirl::Ax | Whirl::Tr)
+}
+
 fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
     let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
     let others: Vec<String> = units
@@ -653,8 +660,14 @@ fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) ->
         .filter(|&&v| v != u)
         .map(|&v| format!("{:.4} {}", v.from_rad_s(cs.speed), unit_label(v)))
         .collect();
+    let note = if axial_or_torsional(cs.whirl) {
+        "\nAn unbalance (a lateral force) does not excite an axial or torsional mode; an \
+         excitation of that kind at this order would."
+    } else {
+        ""
+    };
     format!(
-        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {}",
+        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {}{note}",
         fmt_tick(cs.order),
         cs.whirl,
         u.from_rad_s(cs.speed),
