@@ -356,6 +356,22 @@ fn critical_reports_clamped_tables() {
 // ---------------------------------------------------------------------------------------------
 // Off-screen rendering.
 
+/// A shipped model, edited by `edit`, written to a temporary file named after `tag`.
+fn shipped_variant(
+    tag: &str,
+    name: &str,
+    edit: impl FnOnce(String) -> String,
+) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(format!(
+        "{}/../assets/models/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("shipped model");
+    let path = temp_dir(tag).join(format!("{name}.toml"));
+    std::fs::write(&path, edit(text)).expect("write");
+    path
+}
+
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("whirl-cli-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -1719,15 +1735,9 @@ fn profile_and_force_tables_are_read_only_from_regular_files() {
 #[test]
 fn check_names_the_dofs_it_holds_fixed_because_nothing_reaches_them() {
     // A pedestal point mass on translational springs: its rotations have nothing at all.
-    let dir = temp_dir("autospc");
-    let path = dir.join("pedestal.toml");
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../assets/models/friswell_5_9_1.toml"
-    ))
-    .expect("shipped model")
-    .replace("node = \"B1\"", "node = \"B1\"\nto = \"housing\"")
-        + r#"
+    let path = shipped_variant("autospc", "friswell_5_9_1", |text| {
+        text.replace("node = \"B1\"", "node = \"B1\"\nto = \"housing\"")
+            + r#"
 [[nodes]]
 name = "housing"
 pos = [0.0, 0.0, 0.0]
@@ -1740,8 +1750,8 @@ m = 25.0
 [[stator.springs]]
 from = "housing"
 k = [1e7, 1e7, 1e7, 0.0, 0.0, 0.0]
-"#;
-    std::fs::write(&path, text).expect("write");
+"#
+    });
     let o = whirl(&["check", path.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
@@ -1799,15 +1809,9 @@ fn negative_values_out_paths_and_repeated_orders_get_their_own_answers() {
 #[test]
 fn unbalance_says_where_the_rotor_is_unstable() {
     // Internal damping: unstable above ω_n(1 + c_e/c_i) = 474.3 rad/s (SPEC §2).
-    let dir = temp_dir("unstable");
-    let path = dir.join("jid_u.toml");
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../assets/models/jeffcott_internal_damping.toml"
-    ))
-    .expect("shipped model")
-        + "\n[[unbalances]]\nat = \"disk\"\nmass = 0.001\nradius = 0.1\nphase_deg = 0.0\n";
-    std::fs::write(&path, text).expect("write");
+    let path = shipped_variant("unstable", "jeffcott_internal_damping", |text| {
+        text + "\n[[unbalances]]\nat = \"disk\"\nmass = 0.001\nradius = 0.1\nphase_deg = 0.0\n"
+    });
     let o = whirl(&[
         "unbalance",
         path.to_str().unwrap(),
