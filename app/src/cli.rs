@@ -1910,7 +1910,7 @@ pub fn campbell_json(
             let points: Vec<Value> = cu
                 .points
                 .iter()
-                .map(|p| json!({"speed_rad_s": p.speed, "wd_rad_s": p.wd, "zeta": p.zeta, "log_dec": p.log_dec, "whirl": p.whirl.as_str()}))
+                .map(|p| json!({"speed_rad_s": p.speed, "wd_rad_s": p.wd, "zeta": p.zeta + 0.0, "log_dec": p.log_dec + 0.0, "whirl": p.whirl.as_str()}))
                 .collect();
             json!({"id": cu.id, "points": points})
         })
@@ -2274,8 +2274,8 @@ fn modes_json(model: &FeModel, r: &Modes) -> Value {
             json!({
                 "wd_rad_s": m.wd,
                 "wn_rad_s": m.wn,
-                "zeta": m.zeta,
-                "log_dec": m.log_dec,
+                "zeta": m.zeta + 0.0,
+                "log_dec": m.log_dec + 0.0,
                 "whirl": m.whirl.as_str(),
                 "residual": m.residual,
                 "energy": energy_json(model, m),
@@ -2293,7 +2293,6 @@ fn modes_json(model: &FeModel, r: &Modes) -> Value {
 
 fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
     // Round-off of an undamped mode would print as "-0.00000".
-    let clean = |x: f64| if x.abs() < 1e-9 { 0.0 } else { x };
     let mut out = if model.title.is_empty() {
         String::new()
     } else {
@@ -2326,8 +2325,8 @@ fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
             i + 1,
             unit.from_rad_s(m.wd),
             unit.from_rad_s(m.wn),
-            clean(m.zeta),
-            clean(m.log_dec),
+            shown_zero(m.zeta, 5),
+            shown_zero(m.log_dec, 5),
             m.whirl.as_str(),
             m.residual,
             shares.join(", "),
@@ -2451,6 +2450,16 @@ fn parse_method_or_auto(s: &str) -> Result<Option<analysis::Method>, Failure> {
         m => parse_method(m)
             .map(Some)
             .map_err(|_| user(format!("error: --method '{m}': use auto, dense or sparse"))),
+    }
+}
+
+/// `x` as a table shows it with `decimals` decimals, without the minus sign of a value that
+/// rounds to zero there ("0.00000", not "-0.00000", for an undamped mode's −1e-17).
+fn shown_zero(x: f64, decimals: i32) -> f64 {
+    if x.abs() < 0.5 * 10f64.powi(-decimals) {
+        0.0
+    } else {
+        x
     }
 }
 
@@ -2623,7 +2632,7 @@ fn critical(
     if json {
         let list: Vec<Value> = cs
             .iter()
-            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta, "whirl": c.whirl.as_str(), "clamped_bearings": c.clamped_bearings}))
+            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta + 0.0, "whirl": c.whirl.as_str(), "clamped_bearings": c.clamped_bearings}))
             .collect();
         return Ok(json!({"critical_speeds": list}).to_string());
     }
@@ -2637,7 +2646,7 @@ fn critical(
             c.order,
             SpeedUnit::Rpm.from_rad_s(c.speed),
             c.speed,
-            c.zeta,
+            shown_zero(c.zeta, 5),
             c.whirl.as_str()
         );
     }

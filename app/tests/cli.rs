@@ -1850,3 +1850,20 @@ fn render_numbers_modes_from_one_as_modes_does() {
     let o = whirl(&["render", "--mode", "8", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn an_undamped_rotor_reads_zero_damping_without_a_minus_sign() {
+    // Friswell 5.9.1 is undamped: its ζ and log dec are round-off (±1e-17) around zero.
+    for args in [&["critical"][..], &["modes", "--speed", "4000rpm"][..]] {
+        let out = stdout(&whirl(args));
+        assert!(out.contains("0.00000"), "{args:?}: {out}");
+        assert!(!out.contains("-0.00000"), "{args:?}: {out}");
+    }
+    for args in [&["critical", "--json"][..], &["modes", "--json"][..]] {
+        let out = stdout(&whirl(args));
+        assert!(
+            !out.contains(":-0.0,") && !out.contains(":-0.0}"),
+            "{args:?}: {out}"
+        );
+    }
+}
