@@ -653,6 +653,10 @@ impl WhirlApp {
 
     /// Takes an opened model as the document, solves it and shows its import report.
     fn adopt(&mut self, imported: whirl_solver::interop::Imported, path: &Path) {
+        // A deck's CAMPBLL speeds are the sweep it asks for.
+        if let Some(s) = imported.speeds.filter(|s| s.len() >= 2) {
+            self.settings.speeds = s;
+        }
         let doc = imported.doc;
         let foreign = imported.format != whirl_solver::interop::Format::Whirl;
         self.import_report = foreign.then(|| {

@@ -311,9 +311,10 @@ struct RenderArgs {
     /// With a .gif output: the number of frames of one whirl period (default 32).
     #[arg(long, allow_hyphen_values = true)]
     frames: Option<String>,
-    /// Top speed of the Campbell sweep, with a unit (above 0, at most 1e7 rad/s).
-    #[arg(long, default_value = "10000rpm", allow_hyphen_values = true)]
-    max: String,
+    /// Top speed of the Campbell sweep, with a unit (above 0, at most 1e7 rad/s) [default: a
+    /// Nastran deck's CAMPBLL speeds, else 10000rpm]
+    #[arg(long, allow_hyphen_values = true)]
+    max: Option<String>,
     /// Output file (.png, or .gif with --frames).
     #[arg(long)]
     out: PathBuf,
@@ -1760,11 +1761,19 @@ fn transient_report(
 }
 
 fn read_doc(path: Option<&Path>) -> Result<Document, Failure> {
+    read_doc_with_speeds(path).map(|(doc, _)| doc)
+}
+
+/// [`read_doc`] with the reference speeds the file asks for (a Nastran deck's CAMPBLL list).
+fn read_doc_with_speeds(path: Option<&Path>) -> Result<(Document, Option<Vec<f64>>), Failure> {
     match path {
-        Some(p) => load_any(p).map(|(i, _)| i.doc),
-        None => Ok(load_str(DEFAULT_MODEL, DEFAULT_NAME)
-            .map_err(|e| user(e.to_string()))?
-            .0),
+        Some(p) => load_any(p).map(|(i, _)| (i.doc, i.speeds)),
+        None => Ok((
+            load_str(DEFAULT_MODEL, DEFAULT_NAME)
+                .map_err(|e| user(e.to_string()))?
+                .0,
+            None,
+        )),
     }
 }
 
@@ -1796,7 +1805,7 @@ fn open_app(path: Option<&Path>) -> Result<String, Failure> {
 }
 
 fn render(a: &RenderArgs) -> Result<String, Failure> {
-    let doc = read_doc(a.model.as_deref())?;
+    let (doc, deck_speeds) = read_doc_with_speeds(a.model.as_deref())?;
     let mut req = crate::render::Request::new(doc);
     req.path = a.model.clone();
     req.view = crate::app::View::parse(&a.view).ok_or_else(|| {
@@ -1833,7 +1842,14 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
             ))
         })?;
     req.size = parse_size(&a.size)?;
-    req.max_speed = speed_arg("--max", &a.max, Quantity::PositiveSpeed)?;
+    match (&a.max, deck_speeds) {
+        (Some(m), _) => req.max_speed = speed_arg("--max", m, Quantity::PositiveSpeed)?,
+        (None, Some(s)) if s.len() >= 2 => {
+            req.max_speed = s.last().copied().unwrap_or(req.max_speed);
+            req.speeds = Some(s);
+        }
+        (None, _) => {}
+    }
     let gif = a
         .out
         .extension()

@@ -53,6 +53,9 @@ pub struct Request {
     pub frames: Option<usize>,
     /// Top speed of the sweep, rad/s.
     pub max_speed: f64,
+    /// The sweep's speeds (rad/s), when they are given (a Nastran deck's CAMPBLL list) rather
+    /// than spread evenly up to `max_speed`.
+    pub speeds: Option<Vec<f64>>,
     /// How the window shows its views, when the export comes from the window: the picture
     /// is then the one on screen (its sweep, units, camera, NC2O step and selection).
     pub look: Option<Look>,
@@ -92,6 +95,7 @@ impl Request {
             size: [1280, 720],
             frames: None,
             max_speed: 10_000.0 * std::f64::consts::PI / 30.0,
+            speeds: None,
             look: None,
         }
     }
@@ -112,6 +116,8 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
             playing: false,
             ..look.anim
         };
+    } else if let Some(s) = &req.speeds {
+        app.settings.speeds = s.clone();
     } else {
         let n = app.settings.speeds.len().max(2);
         app.settings.speeds = (0..n)

@@ -827,6 +827,16 @@ fn opening_a_nastran_deck_shows_its_import_report_and_solves_it() {
         (imported - builtin).abs() <= 1e-6 * builtin,
         "{imported} vs {builtin}"
     );
+    // The sweep is the deck's CAMPBLL list: DDVAL 40, 0 to 4000 rpm in steps of 500.
+    let want: Vec<f64> = (0..=8)
+        .map(|k| SpeedUnit::Rpm.to_rad_s(500.0 * k as f64))
+        .collect();
+    let got = &h.state().settings.speeds;
+    assert_eq!(got.len(), want.len(), "{got:?}");
+    assert!(
+        got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-9),
+        "{got:?}"
+    );
 }
 
 #[test]

@@ -1167,7 +1167,8 @@ fn build(deck: &Deck, file: &str) -> Result<Imported, ImportError> {
             Severity::Note,
             ci,
             format!(
-                "{} Campbell speeds read (used by `whirl campbell` when --speeds is omitted)",
+                "{} Campbell speeds read (the sweep of the workbench, of `whirl render` without \
+                 --max and of `whirl campbell` without --speeds)",
                 v.len()
             ),
         );
