@@ -335,6 +335,27 @@ fn a_repeated_pair_of_an_isotropic_rotor_is_one_forward_and_one_backward_circle(
     labels.sort_by_key(|w| w.as_str());
     assert_eq!(labels, vec![Whirl::Bw, Whirl::Fw], "{crit:?}");
     assert!(crit.iter().all(|c| rel(c.speed, wn) < 1e-9));
+    // The same with the bearing given as a (constant) speed table: the fixed point keeps both.
+    let (mut doc, _, _) = load("jeffcott");
+    use whirl_solver::model::document::Coef;
+    doc.bearings[0].speeds = vec![0.0, 1000.0];
+    doc.bearings[0].kxx = Coef::Table(vec![1e6, 1e6]);
+    doc.bearings[0].kyy = Coef::Table(vec![1e6, 1e6]);
+    let (tabled, tabled_sys) = from_doc(&doc);
+    let crit = critical_speeds(&tabled, &tabled_sys, &[1.0], 1000.0).unwrap();
+    let mut labels: Vec<Whirl> = crit.iter().map(|c| c.whirl).collect();
+    labels.sort_by_key(|w| w.as_str());
+    assert_eq!(labels, vec![Whirl::Bw, Whirl::Fw], "{crit:?}");
+    // Anisotropic by 1e-7: two distinct eigenvalues with planar modes, each exact (a
+    // combination of the two would be an eigenvector of neither).
+    let (mut doc, _, _) = load("jeffcott");
+    doc.bearings[0].kyy = Coef::Constant(1e6 * (1.0 + 1e-7));
+    let (aniso, aniso_sys) = from_doc(&doc);
+    let ms = modes_at(&aniso, &aniso_sys, 0.0);
+    for m in ms.modes.iter().filter(|m| !m.rigid_body) {
+        assert_eq!(m.whirl, Whirl::Ln, "{m:?}");
+        assert!(m.residual < 1e-12, "residual {}", m.residual);
+    }
 
     let reference = friswell_reference();
     for case in ["friswell_5_9_1", "friswell_5_9_5"] {

@@ -457,6 +457,17 @@ fn the_resolved_response_is_drawn_through_the_closed_form_top_of_a_light_peak() 
         assert!(resolved.axis.windows(2).all(|w| w[0] < w[1]));
         assert!(speeds.iter().all(|s| resolved.axis.contains(s)));
         assert!(resolved.axis.len() > speeds.len());
+        // No step of the resolved response turns its vector by more than FAST_CHANGE of its
+        // size (the polar plot's chords span a few degrees of the resonance circle).
+        let q = |k: usize| resolved.harmonics[k][0].q[0];
+        let worst = (1..resolved.axis.len())
+            .filter(|&k| q(k - 1).norm() > 0.0)
+            .map(|k| (q(k) - q(k - 1)).norm() / q(k).norm().max(q(k - 1).norm()))
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= whirl_solver::analysis::response::FAST_CHANGE,
+            "offset {offset}: a step changes the response by {worst}"
+        );
         let (amp, _) = resolved.probe(x);
         for (w, a) in resolved.axis.iter().zip(&amp).step_by(7) {
             let one = unbalance_response(&model, &system, &[*w], &opts).expect("solves");
@@ -468,6 +479,30 @@ fn the_resolved_response_is_drawn_through_the_closed_form_top_of_a_light_peak() 
     assert!(
         worst_plain < 0.95,
         "plain grid reached {worst_plain} of the top"
+    );
+}
+
+#[test]
+fn the_resolved_response_of_an_undamped_rotor_does_not_chase_its_singularity() {
+    // ζ = 0: the amplitude at √(k/m) is infinite, and each round of refinement would land
+    // five times nearer it. The resolved response keeps every grid speed and stops before a
+    // round that would triple its largest amplitude (the plain grid's 2.9 mm grew to 2 m).
+    let (model, system) = jeffcott(0.0);
+    let top = 10_000.0 * std::f64::consts::PI / 30.0;
+    let speeds: Vec<f64> = (0..401).map(|i| top * i as f64 / 400.0).collect();
+    let opts = ResponseOptions::default();
+    let x = Probe { node: 0, dir: 0 };
+    let max = |r: &whirl_solver::analysis::response::Response| {
+        r.probe(x).0.iter().copied().fold(0.0, f64::max)
+    };
+    let plain = unbalance_response(&model, &system, &speeds, &opts).expect("solves");
+    let resolved = unbalance_response_resolved(&model, &system, &speeds, &opts).expect("solves");
+    assert!(speeds.iter().all(|s| resolved.axis.contains(s)));
+    assert!(
+        max(&resolved) < 3.0 * max(&plain),
+        "{} m against {} m",
+        max(&resolved),
+        max(&plain)
     );
 }
 

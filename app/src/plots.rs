@@ -1416,8 +1416,13 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         .zip(&phase)
         .map(|(a, ph)| ax.to_screen(a * k * ph.cos(), a * k * ph.sin()))
         .collect();
+    // Blue at the first speed to red at the last, by speed (the samples crowd at the peaks).
+    let (s0, s1) = (
+        resp.axis.first().copied().unwrap_or(0.0),
+        resp.axis.last().copied().unwrap_or(1.0),
+    );
     for (i, w) in pts.windows(2).enumerate() {
-        let t = i as f32 / pts.len().max(2) as f32;
+        let t = ((resp.axis[i] - s0) / (s1 - s0).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0) as f32;
         let c = Color32::from_rgb(
             (40.0 + 200.0 * t) as u8,
             (100.0 * (1.0 - t) + 40.0) as u8,

@@ -45,16 +45,19 @@ fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
 /// forward and backward roots coincide) has any two shapes of one plane: they are turned into
 /// the forward and the backward circular shapes where the plane holds both (as `modes` does).
 fn circular_roots(model: &FeModel, system: &System, roots: &mut [(c64, Vec<c64>)]) {
-    let close = |x: c64, y: c64| (x - y).norm() <= 1e-6 * x.norm();
+    let close = |x: c64, y: c64| (x - y).norm() <= 1e-8 * x.norm();
     for k in 0..roots.len() {
         for l in k + 1..roots.len() {
             let (w, v) = (roots[k].0, roots[l].0);
+            if !close(w, v) {
+                continue;
+            }
             let others = roots
                 .iter()
                 .enumerate()
                 .filter(|(m, r)| *m != k && *m != l && close(w, r.0))
                 .count();
-            if !close(w, v) || others > 0 {
+            if others > 0 {
                 continue;
             }
             if let Some(t) =
@@ -399,7 +402,8 @@ pub fn critical_speeds_with(
                 // lie a few rpm apart, and the nearer of them may be the other one's), the
                 // nearer of two equally alike.
                 for _ in 0..30 {
-                    let again = roots_at(order, w.re)?;
+                    let mut again = roots_at(order, w.re)?;
+                    circular_roots(model, system, &mut again);
                     let score = |r: &(c64, Vec<c64>)| {
                         let alike = (mac(&q, &r.1) * 20.0).round();
                         (alike, -(r.0 - w).norm())

@@ -523,9 +523,6 @@ pub(crate) fn modes_with_matrices(
     })
 }
 
-/// Eigenvalues this close (relative) are one repeated eigenvalue.
-const REPEATED: f64 = 1e-6;
-
 /// The eigenvectors of an eigenvalue repeated twice (an isotropic rotor at rest, or one without
 /// gyroscopic terms at any speed) are any two independent combinations of one plane: the
 /// solver's pick is arbitrary, and usually two planar (LN) shapes. Where the plane holds a
@@ -539,9 +536,12 @@ pub(crate) fn circular_pairs(model: &FeModel, system: &System, n: usize, pairs: 
         x.im.total_cmp(&y.im).then(x.re.total_cmp(&y.re))
     });
     let lambdas: Vec<c64> = pairs.iter().map(|p| p.lambda).collect();
+    // Only eigenvalues the solver biorthonormalised as one (closer than that, a combination of
+    // two distinct eigenvalues' vectors would be an eigenvector of neither: a rotor anisotropic
+    // by 1e-7 has planar modes).
     let near = |a: usize, b: usize| {
         let (x, y) = (lambdas[a], lambdas[b]);
-        (x - y).norm() <= REPEATED * x.norm()
+        (x - y).norm() <= eigen::CLUSTER * x.norm()
     };
     let mut k = 0;
     while k + 1 < order.len() {

@@ -677,12 +677,14 @@ pub fn unbalance_response(
 
 /// [`unbalance_response`] at `speeds` (ascending), drawn through the tops of its peaks: around
 /// every sampled maximum with a neighbour below 99.9 % of it, [`PEAK_SAMPLES`] more speeds
-/// are solved on either side, and again around the new maximum, [`PEAK_ROUNDS`] times (each
-/// round 1/5 of the spacing of the one before). On a 401-speed grid a peak of ζ = 0.005 then
-/// reads within 0.1 % of its closed-form top instead of some 10 % below it. The maxima are
-/// those of the whole response (every harmonic over every DOF), so every probe's peaks are
-/// resolved. A round whose solve fails (a speed at an undamped resonance) ends the refinement
-/// with what was solved.
+/// are solved on either side, and inside every step over which the response changes by more
+/// than [`FAST_CHANGE`] of its size, and again, [`PEAK_ROUNDS`] times (each round 1/5 of the
+/// spacing of the one before). On a 401-speed grid a peak of ζ = 0.005 then reads within
+/// 0.1 % of its closed-form top instead of some 10 % below it. The maxima are those of the
+/// whole response (the norm of every harmonic over every DOF), which a probe's own peaks share
+/// at its resonances. An undamped resonance, whose amplitude only grows as the samples close
+/// in on it, is refined no further than a round that triples it; a round whose solve fails (a
+/// speed right at such a resonance) ends the refinement with what was solved.
 pub fn unbalance_response_resolved(
     model: &FeModel,
     system: &System,
@@ -702,13 +704,35 @@ pub fn unbalance_response_resolved(
                     .sqrt()
             })
             .collect();
-        let extra = around_sharp_maxima(&resp.axis, &size, PEAK_SAMPLES);
+        let mut extra = around_sharp_maxima(&resp.axis, &size, PEAK_SAMPLES);
+        extra.extend(across_fast_changes(&resp, PEAK_SAMPLES, FAST_CHANGE));
+        extra.sort_by(f64::total_cmp);
+        extra.dedup();
+        extra.retain(|w| resp.axis.binary_search_by(|a| a.total_cmp(w)).is_err());
         if extra.is_empty() {
             break;
         }
         let Ok(more) = unbalance_response(model, system, &extra, opts) else {
             break;
         };
+        // An undamped resonance has no top: each round lands nearer the singular speed and
+        // its amplitude grows without end (×5 a round), which would squash every other feature
+        // of the plot. A round that triples the largest amplitude is left out, and ends it.
+        let largest = |r: &Response| {
+            r.harmonics
+                .iter()
+                .map(|hs| {
+                    hs.iter()
+                        .flat_map(|h| &h.q)
+                        .map(|z| z.norm_sqr())
+                        .sum::<f64>()
+                })
+                .fold(0.0, f64::max)
+                .sqrt()
+        };
+        if largest(&more) > 3.0 * largest(&resp) {
+            break;
+        }
         for name in more.clamped_bearings {
             if !resp.clamped_bearings.contains(&name) {
                 resp.clamped_bearings.push(name);
@@ -724,6 +748,46 @@ pub fn unbalance_response_resolved(
         (resp.axis, resp.harmonics) = all.into_iter().unzip();
     }
     Ok(resp)
+}
+
+/// A step between two speeds over which the response vector changes by more than this
+/// fraction of its size (‖q₂ − q₁‖ / max ‖q‖, over every harmonic and DOF) is split by
+/// [`unbalance_response_resolved`]: the polar plot's chords then span a few degrees of the
+/// resonance circle, not a quarter of it.
+pub const FAST_CHANGE: f64 = 0.1;
+
+/// `per_step` evenly spaced speeds inside every step of `r` over which the response changes by
+/// more than `limit` of its size.
+fn across_fast_changes(r: &Response, per_step: usize, limit: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    for k in 1..r.axis.len().min(r.harmonics.len()) {
+        let (a, b) = (&r.harmonics[k - 1], &r.harmonics[k]);
+        let norm = |hs: &[Harmonic]| {
+            hs.iter()
+                .flat_map(|h| &h.q)
+                .map(|z| z.norm_sqr())
+                .sum::<f64>()
+                .sqrt()
+        };
+        // (A step from rest, where the response is zero, changes by all of it however short.)
+        let (na, nb) = (norm(a), norm(b));
+        let size = na.max(nb);
+        if na.min(nb) <= 0.0 || !size.is_finite() || a.len() != b.len() {
+            continue;
+        }
+        let change = a
+            .iter()
+            .zip(b)
+            .flat_map(|(x, y)| x.q.iter().zip(&y.q))
+            .map(|(x, y)| (*y - *x).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        if change > limit * size {
+            let (lo, hi) = (r.axis[k - 1], r.axis[k]);
+            out.extend((1..=per_step).map(|j| lo + (hi - lo) * j as f64 / (per_step + 1) as f64));
+        }
+    }
+    out
 }
 
 /// Speeds added on either side of a sharp maximum by [`unbalance_response_resolved`].

@@ -459,6 +459,10 @@ fn biorthonormalise(p: &Pencil, pairs: &mut [StatePair]) {
     }
 }
 
+/// Eigenvalues this close (relative to the larger of the pencil's frequency scale and |λ|)
+/// are one eigenvalue: their eigenvectors are biorthonormalised together.
+pub(crate) const CLUSTER: f64 = 1e-8;
+
 /// Biorthonormalises every cluster of (numerically) equal eigenvalues with the B-product
 /// `bprod`; returns the clusters whose left basis was degenerate and left unchanged.
 pub(crate) fn biorthonormalise_with(
@@ -466,7 +470,7 @@ pub(crate) fn biorthonormalise_with(
     bprod: &dyn Fn(&[c64], &[c64]) -> c64,
     pairs: &mut [StatePair],
 ) -> Vec<Vec<usize>> {
-    let tol = 1e-8;
+    let tol = CLUSTER;
     let mut order: Vec<usize> = (0..pairs.len()).collect();
     order.sort_by(|&x, &y| {
         pairs[x]
