@@ -1412,19 +1412,29 @@ fn a_harmonic_balance_jump_is_drawn_as_a_drop_at_its_speed() {
 
 #[test]
 fn axial_and_torsional_critical_speeds_are_kept_apart_from_the_unbalance_ones() {
-    // 5.9.1's torsional mode at 650.4 rad/s (6211 rpm) crosses 1X: an unbalance does not excite
-    // it, so the header's 1X list leaves it out and counts it apart.
+    // 5.9.1's torsional mode crosses 1X: an unbalance does not excite it, so the header's 1X
+    // list leaves it out and counts it apart. A torsional mode does not change with speed, so
+    // its 1X critical speed is its natural frequency (the tracked TR curve's).
     let (h, _, sweep) = still_and_solved();
     let tr = sweep
         .criticals
         .iter()
         .find(|c| c.whirl == whirl_solver::analysis::Whirl::Tr)
         .expect("the torsional 1X critical speed");
-    assert!((tr.speed - 650.4079).abs() < 0.01, "{}", tr.speed);
+    let wn = sweep
+        .campbell
+        .curves
+        .iter()
+        .find(|c| c.points[0].whirl == whirl_solver::analysis::Whirl::Tr && c.points[0].wd > 1.0)
+        .expect("the torsional curve")
+        .points[0]
+        .wd;
+    assert!((tr.speed - wn).abs() < 1e-6 * wn, "{} vs {wn}", tr.speed);
+    let tr_rpm = format!("{:.0}", SpeedUnit::Rpm.from_rad_s(tr.speed));
     let list = h.get_by_label_contains("1X critical:");
     let node = list.accesskit_node();
     let text = node.value().or(node.label()).unwrap_or_default();
-    assert!(!text.contains("6211"), "{text}");
+    assert!(!text.contains(&tr_rpm), "{text}");
     assert!(text.contains("825") && text.contains("5379"), "{text}");
     h.get_by_label("· 1 axial/torsional");
 }

@@ -45,7 +45,7 @@ fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
 /// forward and backward roots coincide) has any two shapes of one plane: they are turned into
 /// the forward and the backward circular shapes where the plane holds both (as `modes` does).
 fn circular_roots(model: &FeModel, system: &System, roots: &mut [(c64, Vec<c64>)]) {
-    let close = |x: c64, y: c64| (x - y).norm() <= 1e-8 * x.norm();
+    let close = |x: c64, y: c64| (x - y).norm() <= eigen::CLUSTER * x.norm();
     for k in 0..roots.len() {
         for l in k + 1..roots.len() {
             let (w, v) = (roots[k].0, roots[l].0);
@@ -63,15 +63,7 @@ fn circular_roots(model: &FeModel, system: &System, roots: &mut [(c64, Vec<c64>)
             if let Some(t) =
                 super::modes::circular_combination(model, system, &roots[k].1, &roots[l].1)
             {
-                let turn = |c: usize| -> Vec<c64> {
-                    roots[k]
-                        .1
-                        .iter()
-                        .zip(&roots[l].1)
-                        .map(|(x, y)| *x * t[0][c] + *y * t[1][c])
-                        .collect()
-                };
-                let (a, b) = (turn(0), turn(1));
+                let [a, b] = super::modes::combine(&roots[k].1, &roots[l].1, t);
                 roots[k].1 = a;
                 roots[l].1 = b;
             }

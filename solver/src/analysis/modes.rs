@@ -554,14 +554,6 @@ pub(crate) fn circular_pairs(model: &FeModel, system: &System, n: usize, pairs: 
         }
         let (qi, qj) = (&pairs[i].right[..n], &pairs[j].right[..n]);
         if let Some(t) = circular_combination(model, system, qi, qj) {
-            let turn = |a: &[c64], b: &[c64], m: [[c64; 2]; 2]| -> [Vec<c64>; 2] {
-                [0, 1].map(|c| {
-                    a.iter()
-                        .zip(b)
-                        .map(|(x, y)| *x * m[0][c] + *y * m[1][c])
-                        .collect()
-                })
-            };
             // T⁻ᴴ for the left vectors.
             let det = t[0][0] * t[1][1] - t[0][1] * t[1][0];
             let inv = [
@@ -572,13 +564,23 @@ pub(crate) fn circular_pairs(model: &FeModel, system: &System, n: usize, pairs: 
                 [inv[0][0].conj(), inv[1][0].conj()],
                 [inv[0][1].conj(), inv[1][1].conj()],
             ];
-            let [ri, rj] = turn(&pairs[i].right, &pairs[j].right, t);
-            let [li, lj] = turn(&pairs[i].left, &pairs[j].left, inv_h);
+            let [ri, rj] = combine(&pairs[i].right, &pairs[j].right, t);
+            let [li, lj] = combine(&pairs[i].left, &pairs[j].left, inv_h);
             (pairs[i].right, pairs[j].right) = (ri, rj);
             (pairs[i].left, pairs[j].left) = (li, lj);
         }
         k += 2;
     }
+}
+
+/// The two vectors Σ_r v_r·m[r][c] (c = 0, 1) of the pair (v₀, v₁) = (`a`, `b`).
+pub(crate) fn combine(a: &[c64], b: &[c64], m: [[c64; 2]; 2]) -> [Vec<c64>; 2] {
+    [0, 1].map(|c| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| *x * m[0][c] + *y * m[1][c])
+            .collect()
+    })
 }
 
 /// For two shapes `q1`, `q2` (reduced DOFs) of one repeated eigenvalue, the combination

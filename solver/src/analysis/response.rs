@@ -693,19 +693,9 @@ pub fn unbalance_response_resolved(
 ) -> Result<Response, SolveError> {
     let mut resp = unbalance_response(model, system, speeds, opts)?;
     for _ in 0..PEAK_ROUNDS {
-        let size: Vec<f64> = resp
-            .harmonics
-            .iter()
-            .map(|hs| {
-                hs.iter()
-                    .flat_map(|h| &h.q)
-                    .map(|z| z.norm_sqr())
-                    .sum::<f64>()
-                    .sqrt()
-            })
-            .collect();
+        let size: Vec<f64> = resp.harmonics.iter().map(|hs| size_of(hs)).collect();
         let mut extra = around_sharp_maxima(&resp.axis, &size, PEAK_SAMPLES);
-        extra.extend(across_fast_changes(&resp, PEAK_SAMPLES, FAST_CHANGE));
+        extra.extend(across_fast_changes(&resp, &size, PEAK_SAMPLES, FAST_CHANGE));
         extra.sort_by(f64::total_cmp);
         extra.dedup();
         extra.retain(|w| resp.axis.binary_search_by(|a| a.total_cmp(w)).is_err());
@@ -718,19 +708,13 @@ pub fn unbalance_response_resolved(
         // An undamped resonance has no top: each round lands nearer the singular speed and
         // its amplitude grows without end (×5 a round), which would squash every other feature
         // of the plot. A round that triples the largest amplitude is left out, and ends it.
-        let largest = |r: &Response| {
-            r.harmonics
-                .iter()
-                .map(|hs| {
-                    hs.iter()
-                        .flat_map(|h| &h.q)
-                        .map(|z| z.norm_sqr())
-                        .sum::<f64>()
-                })
-                .fold(0.0, f64::max)
-                .sqrt()
-        };
-        if largest(&more) > 3.0 * largest(&resp) {
+        let now = size.iter().copied().fold(0.0, f64::max);
+        let next = more
+            .harmonics
+            .iter()
+            .map(|hs| size_of(hs))
+            .fold(0.0, f64::max);
+        if next > 3.0 * now {
             break;
         }
         for name in more.clamped_bearings {
@@ -756,21 +740,23 @@ pub fn unbalance_response_resolved(
 /// resonance circle, not a quarter of it.
 pub const FAST_CHANGE: f64 = 0.1;
 
+/// The size of a response at one speed: the norm of every harmonic over every DOF.
+fn size_of(hs: &[Harmonic]) -> f64 {
+    hs.iter()
+        .flat_map(|h| &h.q)
+        .map(|z| z.norm_sqr())
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// `per_step` evenly spaced speeds inside every step of `r` over which the response changes by
-/// more than `limit` of its size.
-fn across_fast_changes(r: &Response, per_step: usize, limit: f64) -> Vec<f64> {
+/// more than `limit` of its size (`size[k]`: [`size_of`] at speed k).
+fn across_fast_changes(r: &Response, size: &[f64], per_step: usize, limit: f64) -> Vec<f64> {
     let mut out = Vec::new();
-    for k in 1..r.axis.len().min(r.harmonics.len()) {
+    for k in 1..r.axis.len().min(r.harmonics.len()).min(size.len()) {
         let (a, b) = (&r.harmonics[k - 1], &r.harmonics[k]);
-        let norm = |hs: &[Harmonic]| {
-            hs.iter()
-                .flat_map(|h| &h.q)
-                .map(|z| z.norm_sqr())
-                .sum::<f64>()
-                .sqrt()
-        };
         // (A step from rest, where the response is zero, changes by all of it however short.)
-        let (na, nb) = (norm(a), norm(b));
+        let (na, nb) = (size[k - 1], size[k]);
         let size = na.max(nb);
         if na.min(nb) <= 0.0 || !size.is_finite() || a.len() != b.len() {
             continue;
