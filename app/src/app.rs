@@ -285,6 +285,9 @@ pub struct WhirlApp {
     renders: Option<Receiver<String>>,
     /// Excitation orders as typed.
     orders_text: String,
+    /// Every shaft's own 1X order of the model as last solved (1, and each geared rotor's
+    /// speed ratio): while the orders are these, they follow the model's rotors.
+    shaft_orders: Vec<f64>,
     dialogs: Option<Receiver<Picked>>,
     screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
     right_tab: View,
@@ -360,6 +363,7 @@ impl WhirlApp {
             recovery_offer: None,
             renders: None,
             orders_text: "1".into(),
+            shaft_orders: vec![1.0],
             dialogs: None,
             screenshots: None,
             right_tab: View::Stability,
@@ -380,6 +384,13 @@ impl WhirlApp {
 
     /// Starts a new sweep and modes solve of the current document.
     pub fn resolve(&mut self) {
+        // Orders the user has not changed from the model's shaft orders follow them: opening a
+        // gearbox, or editing a rotor's speed ratio, adds (or moves) that shaft's 1X line.
+        let shafts = self.doc.shaft_orders();
+        if self.settings.orders == self.shaft_orders && shafts != self.shaft_orders {
+            self.set_orders(shafts.clone());
+        }
+        self.shaft_orders = shafts;
         self.next_id += 1;
         self.sweep_id = self.next_id;
         self.worker.submit(Job::Sweep {
@@ -396,6 +407,16 @@ impl WhirlApp {
             doc: Box::new(self.doc.clone()),
             settings: self.settings.clone(),
         });
+    }
+
+    /// Sets the excitation orders, and the Orders field to show them.
+    pub fn set_orders(&mut self, orders: Vec<f64>) {
+        self.orders_text = orders
+            .iter()
+            .map(|o| o.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        self.settings.orders = orders;
     }
 
     fn request_modes(&mut self) {

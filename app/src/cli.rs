@@ -60,9 +60,10 @@ enum Command {
     Critical {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
         model: Option<PathBuf>,
-        /// Excitation orders, e.g. 1,2,0.5 (each above 0, at most 1000).
-        #[arg(long, default_value = "1", allow_hyphen_values = true)]
-        orders: String,
+        /// Excitation orders, e.g. 1,2,0.5 (each above 0, at most 1000) [default: 1, and the
+        /// speed ratio of each rotor geared to another ratio: every shaft's own 1X].
+        #[arg(long, allow_hyphen_values = true)]
+        orders: Option<String>,
         /// Highest speed reported, with a unit (above 0, at most 1e7 rad/s).
         #[arg(long, default_value = "30000rpm", allow_hyphen_values = true)]
         max: String,
@@ -354,7 +355,7 @@ const STIFFNESS_RANGE_N_M: (f64, f64) = (1e-3, 1e15);
 
 /// The highest excitation order `--orders` takes: blade-passing and gear-mesh orders stay far
 /// below it, and a higher one puts every critical speed below the round-off of the eigenvalues.
-const MAX_ORDER: f64 = 1000.0;
+const MAX_ORDER: f64 = analysis::MAX_ORDER;
 
 /// The most time steps a transient run from the command line takes (about an hour's run of a
 /// small model; the library itself allows more, 5e7). Every step-count error says this one.
@@ -494,7 +495,14 @@ pub fn run() -> ExitCode {
             method,
             modes,
             json,
-        } => critical(model.as_deref(), &orders, &max, &method, &modes, json),
+        } => critical(
+            model.as_deref(),
+            orders.as_deref(),
+            &max,
+            &method,
+            &modes,
+            json,
+        ),
         Command::Campbell(args) => campbell(&args),
         Command::Import { deck, out } => import(&deck, out.as_deref()),
         Command::Export { model, to, out } => export(&model, &to, &out),
@@ -2429,9 +2437,10 @@ struct CampbellArgs {
     /// that one of them belongs to; a note says so when the model has fewer).
     #[arg(long, default_value = "12", allow_hyphen_values = true)]
     modes: String,
-    /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000).
-    #[arg(long, default_value = "1", allow_hyphen_values = true)]
-    orders: String,
+    /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000) [default: 1,
+    /// and the speed ratio of each rotor geared to another ratio: every shaft's own 1X].
+    #[arg(long, allow_hyphen_values = true)]
+    orders: Option<String>,
     /// NC2O matching threshold in (0, 1].
     #[arg(long, default_value = "0.7", allow_hyphen_values = true)]
     threshold: String,
@@ -2479,6 +2488,15 @@ fn shown_zero(x: f64, decimals: i32) -> f64 {
     }
 }
 
+/// The orders of `--orders`, or without it every shaft's own 1X (1, and each geared rotor's
+/// speed ratio).
+fn orders_or_shafts(given: Option<&str>, model: &FeModel) -> Result<Vec<f64>, Failure> {
+    match given {
+        Some(s) => parse_orders(s),
+        None => Ok(model.shaft_orders()),
+    }
+}
+
 /// Excitation orders, each once, in the order first given.
 fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
     let all: Vec<f64> = s
@@ -2512,7 +2530,9 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let range = a.speeds.as_deref().unwrap_or("0:10000rpm:101");
     let speeds = range_arg("--speeds", range, Quantity::Speed)?;
     let modes = parse_positive("--modes", &a.modes)?;
-    let orders = parse_orders(&a.orders)?;
+    if let Some(o) = &a.orders {
+        parse_orders(o)?;
+    }
     let threshold = match a.threshold.parse::<f64>() {
         Ok(t) if t > 0.0 && t <= 1.0 => t,
         _ => {
@@ -2524,6 +2544,7 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     };
     let method = parse_method_or_auto(&a.method)?;
     let (model, system, deck_speeds) = load_with_speeds(path)?;
+    let orders = orders_or_shafts(a.orders.as_deref(), &model)?;
     let speeds = match (&a.speeds, deck_speeds) {
         (None, Some(d)) => {
             // The deck's speeds follow the same limits as --speeds.
@@ -2628,17 +2649,20 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
 
 fn critical(
     path: Option<&Path>,
-    orders: &str,
+    orders: Option<&str>,
     max: &str,
     method: &str,
     modes: &str,
     json: bool,
 ) -> Result<String, Failure> {
-    let orders = parse_orders(orders)?;
+    if let Some(o) = orders {
+        parse_orders(o)?;
+    }
     let max = speed_arg("--max", max, Quantity::PositiveSpeed)?;
     let method = parse_method_or_auto(method)?;
     let count = parse_positive("--modes", modes)?;
     let (model, system) = load(path)?;
+    let orders = orders_or_shafts(orders, &model)?;
     let opts = analysis::CriticalOptions {
         max_speed: max,
         method,
@@ -2648,23 +2672,51 @@ fn critical(
     if json {
         let list: Vec<Value> = cs
             .iter()
-            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta + 0.0, "whirl": c.whirl.as_str(), "clamped_bearings": c.clamped_bearings}))
+            .map(|c| json!({"order": c.order, "speed_rad_s": c.speed, "zeta": c.zeta + 0.0, "whirl": c.whirl.as_str(), "rotor": rotor_name(&model, c.rotor), "clamped_bearings": c.clamped_bearings}))
             .collect();
         return Ok(json!({"critical_speeds": list}).to_string());
     }
+    // With several rotors, which one each mode lives on, and which shaft's 1X each order is.
+    let several = model.rotors.len() > 1;
     let mut out = format!(
-        "CRITICAL SPEEDS (synchronous eigenproblem)\n{:>6} {:>14} {:>12} {:>10} {:>6}\n",
-        "order", "speed [rpm]", "[rad/s]", "zeta", "whirl"
+        "CRITICAL SPEEDS (synchronous eigenproblem)\n{:>6} {:>14} {:>12} {:>10} {:>6}{}\n",
+        "order",
+        "speed [rpm]",
+        "[rad/s]",
+        "zeta",
+        "whirl",
+        if several { "  rotor" } else { "" }
     );
     for c in &cs {
+        let on = if several {
+            format!("  {}", rotor_name(&model, c.rotor).unwrap_or("stator"))
+        } else {
+            String::new()
+        };
         out += &format!(
-            "{:>6} {:>14.2} {:>12.4} {:>10.5} {:>6}\n",
+            "{:>6} {:>14.2} {:>12.4} {:>10.5} {:>6}{on}\n",
             c.order,
             SpeedUnit::Rpm.from_rad_s(c.speed),
             c.speed,
             shown_zero(c.zeta, 5),
             c.whirl.as_str()
         );
+    }
+    if several {
+        for &o in &orders {
+            let own: Vec<&str> = model
+                .rotors
+                .iter()
+                .filter(|r| r.speed_offset == 0.0 && r.speed_ratio.abs() == o)
+                .map(|r| r.name.as_str())
+                .collect();
+            if !own.is_empty() {
+                out += &format!(
+                    "note: order {o} is the 1X of {}: its unbalance excites the roots on it\n",
+                    own.join(", ")
+                );
+            }
+        }
     }
     for c in cs.iter().filter(|c| !c.clamped_bearings.is_empty()) {
         out += &format!(
@@ -2674,6 +2726,11 @@ fn critical(
         );
     }
     Ok(out.trim_end().to_owned())
+}
+
+/// The name of rotor `i` of the model.
+fn rotor_name(model: &FeModel, i: Option<usize>) -> Option<&str> {
+    i.and_then(|i| model.rotors.get(i)).map(|r| r.name.as_str())
 }
 
 fn parse_log_range(s: &str) -> Result<Vec<f64>, Failure> {

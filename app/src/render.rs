@@ -108,6 +108,7 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
     app.anim.playing = false;
     if let Some(look) = &req.look {
         app.settings = look.settings.clone();
+        app.set_orders(look.settings.orders.clone());
         app.unit = look.unit;
         app.operating = look.operating;
         app.by_log_dec = look.by_log_dec;

@@ -1867,3 +1867,84 @@ fn an_undamped_rotor_reads_zero_damping_without_a_minus_sign() {
         );
     }
 }
+
+/// Without --orders, `critical` and `campbell` take every shaft's own 1X: order 1 and the
+/// output shaft's speed ratio (read from the model file) for the gearbox. Each critical speed
+/// names the rotor its mode lives on, and at each order-β root the output shaft's own mode
+/// turns at β times the reference speed (the definition of its 1X critical speed).
+#[test]
+fn a_geared_shaft_brings_its_own_1x_order() {
+    let file = "assets/models/two_rotor_gearbox.toml";
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../assets/models/two_rotor_gearbox.toml"
+    ))
+    .unwrap();
+    let doc = whirl_solver::model::parse_document(&text, file).unwrap();
+    let beta = doc.rotors[1].speed_ratio;
+    assert_ne!(beta, 1.0);
+    let v = json(&["critical", file, "--max", "6000rpm", "--json"]);
+    let list = v["critical_speeds"].as_array().unwrap();
+    let orders: Vec<f64> = list.iter().map(|c| c["order"].as_f64().unwrap()).collect();
+    assert!(
+        orders.contains(&1.0) && orders.contains(&beta),
+        "{orders:?}"
+    );
+    assert!(orders.iter().all(|o| *o == 1.0 || *o == beta));
+    // The same roots as asked for by name.
+    let named = json(&[
+        "critical",
+        file,
+        "--max",
+        "6000rpm",
+        "--orders",
+        &beta.to_string(),
+        "--json",
+    ]);
+    let by_default: Vec<&Value> = list.iter().filter(|c| c["order"] == beta).collect();
+    assert_eq!(
+        by_default.len(),
+        named["critical_speeds"].as_array().unwrap().len()
+    );
+    let output = &doc.rotors[1].name;
+    let lateral: Vec<&&Value> = by_default
+        .iter()
+        .filter(|c| &c["rotor"] == output && ["FW", "BW"].contains(&c["whirl"].as_str().unwrap()))
+        .collect();
+    assert!(!lateral.is_empty(), "{by_default:?}");
+    for c in lateral {
+        let w = c["speed_rad_s"].as_f64().unwrap();
+        let m = json(&[
+            "modes",
+            file,
+            "--speed",
+            &format!("{w}rad/s"),
+            "--count",
+            "all",
+            "--json",
+        ]);
+        let near = m["modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| (m["wd_rad_s"].as_f64().unwrap() - beta * w).abs() / (beta * w))
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-3, "no mode at {beta}·{w} rad/s ({near:.2e})");
+    }
+    // The text table names the rotors and says whose 1X each order is.
+    let o = whirl(&["critical", file, "--max", "6000rpm"]);
+    let t = stdout(&o);
+    assert!(
+        t.contains("rotor") && t.contains(&format!("order {beta} is the 1X of {output}")),
+        "{t}"
+    );
+    let c = json(&["campbell", file, "--speeds", "0:6000rpm:61", "--json"]);
+    assert!(
+        c["critical_speeds"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x["order"] == beta),
+        "{c}"
+    );
+}

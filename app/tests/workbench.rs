@@ -1438,3 +1438,55 @@ fn axial_and_torsional_critical_speeds_are_kept_apart_from_the_unbalance_ones() 
     assert!(text.contains("825") && text.contains("5379"), "{text}");
     h.get_by_label("· 1 axial/torsional");
 }
+
+/// Opening a model of geared shafts adds each shaft's own 1X order (its speed ratio) to the
+/// orders; orders the user typed stay as typed through later edits, and orders left at the
+/// model's own follow an edited speed ratio.
+#[test]
+fn a_geared_shaft_brings_its_own_1x_order() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    assert_eq!(h.state().settings.orders, vec![1.0]);
+    h.state_mut().open(&shipped("two_rotor_gearbox.toml"));
+    settle(&mut h);
+    let ratio = h.state().doc.rotors[1].speed_ratio;
+    assert_ne!(ratio, 1.0);
+    assert_eq!(h.state().settings.orders, vec![1.0, ratio]);
+    let field = h.get_by_label("orders").accesskit_node();
+    assert_eq!(field.value().unwrap_or_default(), format!("1, {ratio}"));
+    // The output shaft's 1X critical speeds: every crossing of a curve with the order-β line
+    // is a root of the synchronous problem at order β (SPEC §6), to 0.1 %.
+    let sweep = h.state().sweep.clone().expect("a sweep");
+    let on_beta: Vec<_> = sweep
+        .crossings
+        .iter()
+        .filter(|c| c.order == ratio)
+        .collect();
+    assert!(!on_beta.is_empty());
+    for x in on_beta {
+        let near = sweep
+            .criticals
+            .iter()
+            .filter(|c| c.order == ratio)
+            .map(|c| (c.speed - x.speed).abs() / c.speed)
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-3, "crossing at {} rad/s: {near:.2e}", x.speed);
+    }
+
+    // Orders left at the model's own follow its speed ratio.
+    let before = h.state().doc.clone();
+    h.state_mut().doc.rotors[1].speed_ratio = 3.0;
+    h.state_mut().resolve();
+    settle(&mut h);
+    assert_eq!(h.state().settings.orders, vec![1.0, 3.0]);
+    // Orders the user typed stay.
+    h.get_by_label("orders").set_text_value_accesskit("1, 2");
+    settle(&mut h);
+    assert_eq!(h.state().settings.orders, vec![1.0, 2.0]);
+    h.state_mut().doc = before;
+    h.state_mut().resolve();
+    settle(&mut h);
+    assert_eq!(h.state().settings.orders, vec![1.0, 2.0]);
+}

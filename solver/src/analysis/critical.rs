@@ -27,9 +27,49 @@ pub struct CriticalSpeed {
     pub zeta: f64,
     /// Whirl label of the critical mode shape.
     pub whirl: Whirl,
+    /// The rotor holding most of the mode's energy (None when the stator holds more than any
+    /// rotor): an unbalance excites order n there only if n is that rotor's own speed ratio
+    /// (or a multiple of it), as [`shaft_orders`] lists them.
+    #[serde(default)]
+    pub rotor: Option<usize>,
     /// Bearings whose speed tables were read outside their range at this speed (end values
     /// used).
     pub clamped_bearings: Vec<String>,
+}
+
+/// The highest excitation order taken (blade-passing and gear-mesh orders stay far below it);
+/// [`shaft_orders`] leaves out a shaft faster than this against the reference.
+pub const MAX_ORDER: f64 = 1000.0;
+
+/// The synchronous (1X) excitation order of every shaft, for rotors given as
+/// (speed ratio, speed offset): 1, the reference speed's own, then |ratio| of each rotor that
+/// turns at a fixed ratio to the reference and not at 1, each once, in the rotors' order. An
+/// unbalance on a shaft geared at ratio β to the reference excites β·Ω: in a two-shaft gearbox
+/// the output shaft's 1X critical speeds lie on the order-β line. A rotor with a speed offset
+/// (its 1X is no line through the origin) or at rest adds none.
+pub fn shaft_orders(rotors: impl IntoIterator<Item = (f64, f64)>) -> Vec<f64> {
+    let mut out = vec![1.0];
+    for (ratio, offset) in rotors {
+        let r = ratio.abs();
+        if offset == 0.0 && r.is_finite() && r > 0.0 && r <= MAX_ORDER && !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    out
+}
+
+impl FeModel {
+    /// Each shaft's 1X excitation order ([`shaft_orders`]).
+    pub fn shaft_orders(&self) -> Vec<f64> {
+        shaft_orders(self.rotors.iter().map(|r| (r.speed_ratio, r.speed_offset)))
+    }
+}
+
+impl crate::model::document::Document {
+    /// Each shaft's 1X excitation order ([`shaft_orders`]).
+    pub fn shaft_orders(&self) -> Vec<f64> {
+        shaft_orders(self.rotors.iter().map(|r| (r.speed_ratio, r.speed_offset)))
+    }
 }
 
 fn add_scaled(dst: &mut Mat<c64>, a: &Sparse, s: c64) {
@@ -430,7 +470,14 @@ pub fn critical_speeds_with(
             }
             found.push((order, w, q.clone()));
             let full = system.dofs.expand(&q);
-            let (whirl, _, _) = classify(model, system, &full, 1e-6, w.re);
+            let (whirl, energy, _) = classify(model, system, &full, 1e-6, w.re);
+            let rotor = energy
+                .rotors
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .filter(|(_, e)| **e >= energy.stator)
+                .map(|(i, _)| i);
             let clamped_bearings = if has_tables {
                 system.at_speed_bearings_only(w.re).clamped_bearings
             } else {
@@ -441,6 +488,7 @@ pub fn critical_speeds_with(
                 speed: w.re,
                 zeta,
                 whirl,
+                rotor,
                 clamped_bearings,
             });
         }

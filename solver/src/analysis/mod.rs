@@ -16,8 +16,8 @@ pub use campbell::{
     unstable_ranges,
 };
 pub use critical::{
-    AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, UcsMap, critical_speeds,
-    critical_speeds_with, ucs_map,
+    AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, MAX_ORDER, UcsMap,
+    critical_speeds, critical_speeds_with, shaft_orders, ucs_map,
 };
 pub use modes::{
     EnergyShares, Method, Mode, ModeOptions, Modes, Orbit, SolveError, SparseCache, Whirl, modes,
