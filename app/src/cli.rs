@@ -2372,7 +2372,11 @@ fn modes_table(model: &FeModel, r: &Modes, unit: SpeedUnit) -> String {
 
 fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
     let (model, system) = load(path)?;
-    let r = analysis::static_gravity(&model, &system).map_err(solver)?;
+    // A load along an unsupported freedom is the model's problem: status 2, naming the file.
+    let r = analysis::static_gravity(&model, &system).map_err(|e| match e {
+        analysis::SolveError::Unsupported(why) => user(format!("error: {}: {why}", shown(path))),
+        e => solver(e),
+    })?;
     if json {
         let nodes: Vec<Value> = model
             .nodes

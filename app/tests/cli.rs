@@ -172,6 +172,18 @@ fn static_reports_reactions() {
     let v = json(&["static", "assets/models/jeffcott.toml", "--json"]);
     let fy = v["reactions"][0]["force_n"][1].as_f64().unwrap();
     assert!((fy - 10.0 * 9.81).abs() < 1e-9);
+    // A shaft on no support: gravity pushes it along a free direction, a model error (status 2)
+    // that names the file.
+    let dir = temp_dir("static");
+    let file = dir.join("floating.toml");
+    std::fs::write(
+        &file,
+        "format = \"whirl/1\"\n[[rotors]]\nname = \"r\"\nmaterial = \"steel\"\nstations = [{ z = 0.0, od = 0.05 }, { z = 1.0 }]\n",
+    )
+    .unwrap();
+    let o = whirl(&["static", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("floating.toml") && stderr(&o).contains("nothing supports"));
 }
 
 #[test]
