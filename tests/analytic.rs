@@ -608,3 +608,85 @@ fn fine_mesh_statics_and_soft_support_modes() {
     let approx = (2.0 * 1e2 / (ms + m1 + m2)).sqrt();
     assert!(rel(bounce.wd, approx) < 0.01, "{} vs {approx}", bounce.wd);
 }
+
+/// A disk (m) on a bearing (k_b, with a damper c) whose housing is a massless node on a spring
+/// k_s: per direction, m c s³ + m(k_b + k_s) s² + c k_s s + k_b k_s = 0. Its real root (the
+/// damper relaxing the massless housing) is an overdamped mode, repeated (x and y): both
+/// solvers give it with finite vectors and small residuals, no whirl (a straight line), ω_d = 0
+/// and an infinite log dec; the Campbell diagram has no curve for it, only the vibrating pair.
+#[test]
+fn an_overdamped_root_has_no_whirl_and_no_campbell_curve() {
+    let (m, c, kb, ks) = (10.0, 100.0, 1e6, 1e6);
+    let text = format!(
+        r#"format = "whirl/1"
+[[nodes]]
+name = "disk"
+pos = [0.0, 0.0, 0.0]
+fixed = ["uz", "rx", "ry", "rz"]
+[[nodes]]
+name = "housing"
+pos = [0.0, -0.1, 0.0]
+fixed = ["uz", "rx", "ry", "rz"]
+[[rotors]]
+name = "j"
+nodes = ["disk"]
+[[rotors.disks]]
+at = "disk"
+m = {m}
+[[bearings]]
+name = "b"
+node = "disk"
+to = "housing"
+kxx = {kb}
+kyy = {kb}
+cxx = {c}
+cyy = {c}
+[[stator.springs]]
+from = "housing"
+k = [{ks}, {ks}, 0, 0, 0, 0]
+"#
+    );
+    let (model, system) = build(&text);
+    let cubic = |s: f64| m * c * s.powi(3) + m * (kb + ks) * s * s + c * ks * s + kb * ks;
+    let slope = |s: f64| 3.0 * m * c * s * s + 2.0 * m * (kb + ks) * s + c * ks;
+    // The real root by Newton from −(k_b + k_s)/c.
+    let mut root = -(kb + ks) / c;
+    for _ in 0..50 {
+        root -= cubic(root) / slope(root);
+    }
+    let omega = 1000.0 * PI / 30.0;
+    for method in [analysis::Method::Dense, analysis::Method::Sparse] {
+        let opts = analysis::ModeOptions {
+            method,
+            count: Some(4),
+            ..Default::default()
+        };
+        let modes = analysis::modes(&model, &system, omega, &opts).unwrap();
+        let real: Vec<_> = modes.modes.iter().filter(|m| m.overdamped()).collect();
+        assert_eq!(real.len(), 2, "{method:?}");
+        for md in real {
+            assert!(
+                rel(md.lambda.re, root) < 1e-9,
+                "{method:?}: {} vs {root}",
+                md.lambda.re
+            );
+            assert!(md.residual < 1e-10, "{method:?}: residual {}", md.residual);
+            assert!(
+                md.right
+                    .iter()
+                    .all(|z| z.re.is_finite() && z.im.is_finite())
+            );
+            assert_eq!(md.whirl, Whirl::Ln, "{method:?}");
+            assert_eq!(md.wd, 0.0);
+            assert_eq!(md.log_dec, f64::INFINITY);
+        }
+    }
+    let speeds: Vec<f64> = (0..11).map(|i| 100.0 * i as f64).collect();
+    let c = analysis::campbell(&model, &system, &speeds, &Default::default()).unwrap();
+    assert_eq!(c.curves.len(), 2);
+    assert!(
+        c.curves
+            .iter()
+            .all(|cv| cv.points.iter().all(|p| p.wd > 100.0))
+    );
+}

@@ -883,13 +883,15 @@ pub fn stability(
         } else {
             1.8
         };
-        for w in cv.points.windows(2) {
+        // A growing real root (static divergence) has an infinite log dec: no point to draw.
+        let drawn = |pt: &&CurvePoint| pt.log_dec.is_finite();
+        for w in cv.points.windows(2).filter(|w| w.iter().all(|p| drawn(&p))) {
             p.line_segment(
                 [at(&w[0]), at(&w[1])],
                 Stroke::new(width, whirl_color(w[1].whirl)),
             );
         }
-        ink.extend(cv.points.iter().map(at));
+        ink.extend(cv.points.iter().filter(drawn).map(at));
     }
     // Instability onsets on the zero line, with their speeds.
     let mut labels = Labels::new(ax.rect.shrink(2.0));

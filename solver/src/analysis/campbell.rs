@@ -768,7 +768,9 @@ fn solve_step(
     let modes: Vec<Mode> = r
         .modes
         .into_iter()
-        .filter(|m| !m.rigid_body)
+        // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a
+        // Campbell diagram. A growing one (static divergence) stays, at ω_d = 0.
+        .filter(|m| !m.rigid_body && !(m.overdamped() && m.lambda.re < 0.0))
         .take(window)
         .collect();
     let curve = vec![None; modes.len()];

@@ -188,6 +188,20 @@ pub struct Modes {
     pub scale: f64,
 }
 
+impl Mode {
+    /// A real root that is not a rigid-body mode: the motion decays (or, for Re λ > 0, grows)
+    /// without oscillating — a damper on a massless node, or damping above critical. It has no
+    /// whirl (its motion is a straight line), ω_d = 0 and an infinite log dec.
+    pub fn overdamped(&self) -> bool {
+        !self.rigid_body && is_real_root(self.lambda)
+    }
+}
+
+/// Whether λ is real to the solvers' rounding (relative to |λ|).
+fn is_real_root(lambda: c64) -> bool {
+    lambda.im.abs() <= eigen::CLUSTER * lambda.norm()
+}
+
 impl Modes {
     /// The largest residual of any mode.
     pub fn max_residual(&self) -> f64 {
@@ -548,7 +562,8 @@ pub(crate) fn circular_pairs(model: &FeModel, system: &System, n: usize, pairs: 
         let (i, j) = (order[k], order[k + 1]);
         let third =
             (k + 2 < order.len() && near(j, order[k + 2])) || (k > 0 && near(order[k - 1], i));
-        if !near(i, j) || third {
+        // A repeated real root does not whirl: no forward and backward orbits to turn it into.
+        if !near(i, j) || third || is_real_root(lambdas[i]) {
             k += 1;
             continue;
         }
@@ -726,12 +741,19 @@ fn make_mode(
     let left: Vec<c64> = p.left.iter().map(|v| *v / factor.conj()).collect();
 
     let (whirl, energy, orbits) = classify(model, system, &full, opts.orbit_fraction, sm.omega_ref);
+    // A real root does not oscillate: its motion is the real part of the shape times e^{λt}, a
+    // straight line whatever the phases of a repeated root's basis.
+    let real = is_real_root(lambda) && lambda.norm() > 0.0;
+    let whirl = if real { Whirl::Ln } else { whirl };
 
-    let wd = lambda.im.max(0.0);
+    let wd = if real { 0.0 } else { lambda.im.max(0.0) };
     let wn = lambda.norm();
     let zeta = if wn > 0.0 { -lambda.re / wn } else { 0.0 };
     let log_dec = if wd > 0.0 {
         -2.0 * std::f64::consts::PI * lambda.re / wd
+    } else if real {
+        // No period to decay over: infinitely damped (or, growing, infinitely unstable).
+        -lambda.re.signum() * f64::INFINITY
     } else {
         0.0
     };

@@ -370,8 +370,69 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
         }
         j += if complex { 2 } else { 1 };
     }
+    repair_right_vectors(p, &mut pairs);
     biorthonormalise(p, &mut pairs);
     Ok(pairs)
+}
+
+fn finite(v: &[c64]) -> bool {
+    v.iter().all(|z| z.re.is_finite() && z.im.is_finite())
+}
+
+/// QZ's back-substitution can leave the second vector of a repeated real eigenvalue NaN (a
+/// damper to a massless node, whose overdamped root −k/c comes twice, once per direction):
+/// such a vector is found again by inverse iteration next to the eigenvalue, kept apart from
+/// the vectors of the same eigenvalue found already. Its left vector is rebuilt with the
+/// cluster's ([`biorthonormalise`]).
+fn repair_right_vectors(p: &Pencil, pairs: &mut [StatePair]) {
+    let n2 = p.a.nrows();
+    for k in 0..pairs.len() {
+        if finite(&pairs[k].right) {
+            continue;
+        }
+        let lam = pairs[k].lambda;
+        let others: Vec<Vec<c64>> = pairs
+            .iter()
+            .enumerate()
+            .filter(|(j, q)| {
+                *j != k
+                    && (q.lambda - lam).norm() <= CLUSTER * lam.norm().max(p.scale)
+                    && finite(&q.right)
+            })
+            .map(|(_, q)| {
+                let nq = q.right.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+                q.right.iter().map(|z| z / nq).collect()
+            })
+            .collect();
+        let l = lam / p.scale;
+        let mu = l + c64::new(1e-9, 1e-9) * l.norm().max(1.0);
+        let lu = Mat::<c64>::from_fn(n2, n2, |i, j| c64::new(p.a[(i, j)], 0.0) - mu * p.b[(i, j)])
+            .partial_piv_lu();
+        let mut x: Vec<c64> = (0..n2)
+            .map(|i| c64::new(1.0 + (i as f64 * 0.618_034).fract(), 0.0))
+            .collect();
+        for _ in 0..3 {
+            for o in &others {
+                let h: c64 = o.iter().zip(&x).map(|(a, b)| a.conj() * b).sum();
+                for (xi, oi) in x.iter_mut().zip(o) {
+                    *xi -= h * oi;
+                }
+            }
+            let rhs = Mat::<c64>::from_fn(n2, 1, |i, _| {
+                (0..n2).fold(c64::new(0.0, 0.0), |s, j| s + p.b[(i, j)] * x[j])
+            });
+            use faer::linalg::solvers::Solve;
+            let y = lu.solve(&rhs);
+            let ny = (0..n2).map(|i| y[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+            if !(ny.is_finite() && ny > 0.0) {
+                break;
+            }
+            x = (0..n2).map(|i| y[(i, 0)] / ny).collect();
+        }
+        if finite(&x) {
+            pairs[k].right = x;
+        }
+    }
 }
 
 /// P = Yᴴ B X for one cluster; Y ← Y P⁻ᴴ gives Yᴴ B X = I. Returns false (and leaves the
