@@ -770,7 +770,7 @@ fn solve_step(
         .into_iter()
         // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a
         // Campbell diagram. A growing one (static divergence) stays, at ω_d = 0.
-        .filter(|m| !m.rigid_body && !(m.overdamped() && m.lambda.re < 0.0))
+        .filter(|m| !(m.rigid_body || m.overdamped() && m.lambda.re < 0.0))
         .take(window)
         .collect();
     let curve = vec![None; modes.len()];
