@@ -2492,15 +2492,6 @@ fn shown_zero(x: f64, decimals: i32) -> f64 {
     }
 }
 
-/// The orders of `--orders`, or without it every shaft's own 1X (1, and each geared rotor's
-/// speed ratio).
-fn orders_or_shafts(given: Option<&str>, model: &FeModel) -> Result<Vec<f64>, Failure> {
-    match given {
-        Some(s) => parse_orders(s),
-        None => Ok(model.shaft_orders()),
-    }
-}
-
 /// Excitation orders, each once, in the order first given.
 fn parse_orders(s: &str) -> Result<Vec<f64>, Failure> {
     let all: Vec<f64> = s
@@ -2534,9 +2525,8 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let range = a.speeds.as_deref().unwrap_or("0:10000rpm:101");
     let speeds = range_arg("--speeds", range, Quantity::Speed)?;
     let modes = parse_positive("--modes", &a.modes)?;
-    if let Some(o) = &a.orders {
-        parse_orders(o)?;
-    }
+    // Checked before the model is read; without --orders, every shaft's own 1X once it is.
+    let given_orders = a.orders.as_deref().map(parse_orders).transpose()?;
     let threshold = match a.threshold.parse::<f64>() {
         Ok(t) if t > 0.0 && t <= 1.0 => t,
         _ => {
@@ -2548,7 +2538,7 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     };
     let method = parse_method_or_auto(&a.method)?;
     let (model, system, deck_speeds) = load_with_speeds(path)?;
-    let orders = orders_or_shafts(a.orders.as_deref(), &model)?;
+    let orders = given_orders.unwrap_or_else(|| model.shaft_orders());
     let speeds = match (&a.speeds, deck_speeds) {
         (None, Some(d)) => {
             // The deck's speeds follow the same limits as --speeds.
@@ -2659,14 +2649,13 @@ fn critical(
     modes: &str,
     json: bool,
 ) -> Result<String, Failure> {
-    if let Some(o) = orders {
-        parse_orders(o)?;
-    }
+    // Checked before the model is read; without --orders, every shaft's own 1X once it is.
+    let given_orders = orders.map(parse_orders).transpose()?;
     let max = speed_arg("--max", max, Quantity::PositiveSpeed)?;
     let method = parse_method_or_auto(method)?;
     let count = parse_positive("--modes", modes)?;
     let (model, system) = load(path)?;
-    let orders = orders_or_shafts(orders, &model)?;
+    let orders = given_orders.unwrap_or_else(|| model.shaft_orders());
     let opts = analysis::CriticalOptions {
         max_speed: max,
         method,
