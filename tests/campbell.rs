@@ -318,13 +318,61 @@ fn critical_speeds_with_bearing_tables_are_the_campbell_crossings_once_each() {
     b.speeds = vec![0.0, 500.0, 1000.0];
     b.kxx = Coef::Table(vec![1e6, 1.5e6, 2e6]);
     b.kyy = Coef::Table(vec![1e6, 1.5e6, 2e6]);
-    let (model, system) = from_doc(&doc);
-    let top = 10_000.0 * RPM;
+    table_criticals_are_the_crossings(&doc, 10_000.0, 6, true);
+}
+
+/// A bearing isotropic at its first tabled speed only (k_xx stiffening 1 → 2 MN/m over
+/// 0-1000 rad/s, k_yy 1 MN/m) at the disk of a 1 m shaft on stiff bearings: the two roots of
+/// the first pair coincide at rest, both starting roots used to settle on the 324.2 rad/s fixed
+/// point and the 338.8 rad/s one was missing. Every Campbell crossing is listed once.
+#[test]
+fn a_table_isotropic_at_its_first_speed_loses_no_critical_speed() {
+    let text = r#"format = "whirl/1"
+[[rotors]]
+name = "r"
+material = "steel"
+stations = [
+  { z = 0.0, name = "B1", od = 0.05, n = 2 },
+  { z = 0.5, name = "D1", od = 0.05, disk = { od = 0.3, id = 0.05, width = 0.05 } },
+  { z = 1.0, name = "B2" },
+]
+[[bearings]]
+name = "L"
+node = "B1"
+kxx = 1e7
+kyy = 1e7
+[[bearings]]
+name = "R"
+node = "B2"
+kxx = 1e7
+kyy = 1e7
+[[bearings]]
+name = "T"
+node = "D1"
+speeds = [0.0, 1000.0]
+kxx = [1e6, 2e6]
+kyy = 1e6
+"#;
+    let (doc, _) = whirl_solver::model::load_str(text, "table.toml").unwrap();
+    table_criticals_are_the_crossings(&doc, 20_000.0, 4, false);
+}
+
+/// Every 1X crossing of the tracked curves below `rpm` (at least `count` of them) has exactly
+/// one critical speed within 0.1 % (of its whirl, where `whirl` is set), and there are no
+/// others.
+fn table_criticals_are_the_crossings(
+    doc: &whirl_solver::model::document::Document,
+    rpm: f64,
+    count: usize,
+    whirl: bool,
+) {
+    let (model, system) = from_doc(doc);
+    let top = rpm * RPM;
     let crit = analysis::critical_speeds(&model, &system, &[1.0], top).unwrap();
     let c = campbell(
         &model,
         &system,
-        &speeds(10_000.0, 201),
+        &speeds(rpm, 201),
         &CampbellOptions {
             modes: 12,
             ..Default::default()
@@ -336,9 +384,8 @@ fn critical_speeds_with_bearing_tables_are_the_campbell_crossings_once_each() {
         .filter(|x| x.speed < 0.99 * top)
         .collect();
     let listed: Vec<_> = crit.iter().filter(|cs| cs.speed < 0.99 * top).collect();
-    assert!(crossings.len() >= 6, "{crossings:?}");
+    assert!(crossings.len() >= count, "{crossings:?}");
     for x in &crossings {
-        let whirl = c.curves[x.curve].points[0].whirl;
         let near: Vec<_> = listed
             .iter()
             .filter(|cs| rel(cs.speed, x.speed) < 1e-3)
@@ -346,10 +393,14 @@ fn critical_speeds_with_bearing_tables_are_the_campbell_crossings_once_each() {
         assert_eq!(
             near.len(),
             1,
-            "crossing {:.3} rad/s ({whirl:?}): critical speeds {near:?}",
-            x.speed
+            "crossing {:.3} rad/s ({:?}): critical speeds {near:?}",
+            x.speed,
+            x.whirl
         );
-        assert_eq!(near[0].whirl, whirl, "at {:.3} rad/s", x.speed);
+        if whirl {
+            let along = c.curves[x.curve].points[0].whirl;
+            assert_eq!(near[0].whirl, along, "at {:.3} rad/s", x.speed);
+        }
     }
     assert_eq!(listed.len(), crossings.len(), "{listed:?}");
 }

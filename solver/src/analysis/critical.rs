@@ -421,10 +421,34 @@ pub fn critical_speeds_with(
     let rigid = 1e-6 * eigen::sparse_frequency_scale(&base.m, &base.k);
     let has_tables = system.bearing_tables.iter().any(|b| b.speeds.len() > 1);
     let mut found: Vec<(f64, c64, Vec<c64>)> = Vec::new();
+    // The fixed points are sought from the roots at rest and, with tables, also from the roots
+    // at every tabled speed in range: where two roots coincide at one speed (a bearing isotropic
+    // at its first row only) both starts may settle on one fixed point, and the other is found
+    // from a speed where they have parted.
+    let mut starts = vec![0.0];
+    if has_tables {
+        for b in &system.bearing_tables {
+            for &s in &b.speeds {
+                if s > 0.0
+                    && s <= max_speed
+                    && starts.iter().all(|&t: &f64| (t - s).abs() > 1e-9 * s)
+                {
+                    starts.push(s);
+                }
+            }
+        }
+        starts.sort_by(f64::total_cmp);
+    }
+    let mut seeds = Vec::new();
     for &order in orders {
-        let mut roots = roots_at(order, 0.0)?;
-        circular_roots(model, system, &mut roots);
-        for (mut w, mut q) in roots {
+        for &start in &starts {
+            let mut roots = roots_at(order, start)?;
+            circular_roots(model, system, &mut roots);
+            seeds.extend(roots.into_iter().map(|r| (order, r)));
+        }
+    }
+    for (order, (mut w, mut q)) in seeds {
+        {
             if w.re <= rigid || w.re.is_nan() {
                 continue;
             }
