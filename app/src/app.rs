@@ -1972,6 +1972,64 @@ impl WhirlApp {
         }
     }
 
+    /// The header's critical speeds of a model of several shafts at different speeds: each
+    /// shaft's own 1X (its speed ratio's order line) with the lateral modes it or the stator
+    /// carries. Crossings of a mode another shaft carries are left out of its list (an unbalance
+    /// of this shaft does not excite it where the shafts are not coupled) and named on hover.
+    fn shaft_criticals(&self, ui: &mut Ui, s: &Sweep, shafts: &[plots::ShaftGroup], off: &[usize]) {
+        const SHOWN: usize = 4;
+        let u = unit_label(self.unit);
+        let mut parts = Vec::new();
+        let mut others = Vec::new();
+        for g in shafts {
+            let mut mine = Vec::new();
+            for (i, c) in s.criticals.iter().enumerate() {
+                if c.order != g.order || off.contains(&i) || plots::axial_or_torsional(c.whirl) {
+                    continue;
+                }
+                match c.rotor {
+                    Some(r) if !g.rotors.contains(&r) => others.push(format!(
+                        "{}X {:.0} {u} {}: a mode of {}",
+                        plots::fmt_tick(c.order),
+                        self.unit.from_rad_s(c.speed),
+                        c.whirl,
+                        s.model.rotors.get(r).map_or("?", |r| r.name.as_str())
+                    )),
+                    _ => mine.push(format!("{:.0}", self.unit.from_rad_s(c.speed))),
+                }
+            }
+            let more = match mine.len().saturating_sub(SHOWN) {
+                0 => String::new(),
+                n => format!(" +{n}"),
+            };
+            mine.truncate(SHOWN);
+            let list = if mine.is_empty() {
+                "none".to_owned()
+            } else {
+                format!("{}{more}", mine.join(", "))
+            };
+            let order = if g.order == 1.0 {
+                String::new()
+            } else {
+                format!(" ({}X)", plots::fmt_tick(g.order))
+            };
+            parts.push(format!("{}{order}: {list}", g.names));
+        }
+        let r = ui.label(format!("1X critical · {} {u}", parts.join(" · ")));
+        let mut tip = "Each shaft's own 1X critical speeds: the crossings of its speed-ratio \
+                       order line by the lateral modes that shaft (or the stator) carries most \
+                       energy in."
+            .to_owned();
+        if !others.is_empty() {
+            tip.push_str(&format!(
+                "\nLeft out, modes of another shaft on this shaft's order line (its unbalance \
+                 does not excite them where the shafts are not coupled):\n{}",
+                others.join("\n")
+            ));
+        }
+        r.on_hover_text(tip);
+    }
+
     /// The Campbell diagram with its toolbar.
     pub fn view_campbell(&mut self, ui: &mut Ui) {
         ui.horizontal_wrapped(|ui| {
@@ -1988,12 +2046,19 @@ impl WhirlApp {
                 // that no curve crosses near (listed on hover).
                 const SHOWN: usize = 6;
                 let off = plots::off_curve_criticals(s);
+                let shafts = plots::shaft_groups(&s.model, &s.settings.orders);
+                if shafts.len() > 1 {
+                    self.shaft_criticals(ui, s, &shafts, &off);
+                }
                 let all: Vec<f64> = s
                     .criticals
                     .iter()
                     .enumerate()
                     .filter(|(i, c)| {
-                        c.order == 1.0 && !off.contains(i) && !plots::axial_or_torsional(c.whirl)
+                        shafts.len() <= 1
+                            && c.order == 1.0
+                            && !off.contains(i)
+                            && !plots::axial_or_torsional(c.whirl)
                     })
                     .map(|(_, c)| self.unit.from_rad_s(c.speed))
                     .collect();
@@ -2016,15 +2081,16 @@ impl WhirlApp {
                     0 => String::new(),
                     n => format!(" and {n} more"),
                 };
-                ui.label(if all.is_empty() {
-                    "no 1X critical speed in range".to_owned()
+                if shafts.len() > 1 {
+                } else if all.is_empty() {
+                    ui.label("no 1X critical speed in range");
                 } else {
-                    format!(
+                    ui.label(format!(
                         "1X critical: {} {}{more}",
                         crit.join(", "),
                         unit_label(self.unit)
-                    )
-                });
+                    ));
+                }
                 if !twist.is_empty() {
                     ui.label(format!("· {} axial/torsional", twist.len()))
                         .on_hover_text(format!(

@@ -2705,7 +2705,9 @@ fn critical(
                 .collect();
             if !own.is_empty() {
                 out += &format!(
-                    "note: order {o} is the 1X of {}: its unbalance excites the roots on it\n",
+                    "note: order {o} is the 1X of {}: its unbalance excites the roots of its \
+                     own modes (rotor column) and of the stator's on it, not another shaft's \
+                     where the shafts are not coupled\n",
                     own.join(", ")
                 );
             }

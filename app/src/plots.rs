@@ -4,6 +4,7 @@
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, pos2, vec2};
 use whirl_solver::analysis::response::{Harmonic, Response};
 use whirl_solver::analysis::{CurvePoint, EventKind, Whirl};
+use whirl_solver::model::FeModel;
 use whirl_solver::units::SpeedUnit;
 
 use crate::scene::palette;
@@ -477,7 +478,7 @@ pub fn campbell(
             picked = Some((c, i));
         }
         let tip = match (marker, picked) {
-            (Some((_, Marker::Critical(i))), _) => Some(critical_tooltip(&sweep.criticals[i], u)),
+            (Some((_, Marker::Critical(i))), _) => Some(critical_tooltip(sweep, i, u)),
             (Some((_, Marker::Crossing(k))), _) => Some(crossing_tooltip(sweep, k, u)),
             (None, Some((c, i))) => Some(point_tooltip(c, &sweep.campbell.curves[c].points[i], u)),
             (None, None) => None,
@@ -647,13 +648,15 @@ fn crossing_tooltip(sweep: &Sweep, k: usize, u: SpeedUnit) -> String {
     )
 }
 
-/// What hovering a critical-speed marker says: its order, speed in every unit, whirl and damping.
 /// An axial or torsional mode: an unbalance, a lateral force, does not excite it.
 pub fn axial_or_torsional(w: Whirl) -> bool {
     matches!(w, Whirl::Ax | Whirl::Tr)
 }
 
-fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) -> String {
+/// What hovering a critical-speed marker says: its order, speed in every unit, whirl and
+/// damping, and with several shafts the one whose mode it is and whose 1X the order is.
+fn critical_tooltip(sweep: &Sweep, i: usize, u: SpeedUnit) -> String {
+    let cs = &sweep.criticals[i];
     let units = [SpeedUnit::Rpm, SpeedUnit::Hz, SpeedUnit::RadPerS];
     let others: Vec<String> = units
         .iter()
@@ -666,8 +669,26 @@ fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) ->
     } else {
         ""
     };
+    let rotors = &sweep.model.rotors;
+    let mut shaft = String::new();
+    if rotors.len() > 1 {
+        if let Some(r) = cs.rotor.and_then(|r| rotors.get(r)) {
+            shaft = format!("\nA mode of {} (most of its energy)", r.name);
+        }
+        let own: Vec<&str> = shaft_groups(&sweep.model, &[cs.order])
+            .iter()
+            .flat_map(|g| g.rotors.iter().map(|&r| rotors[r].name.as_str()))
+            .collect();
+        if !own.is_empty() {
+            shaft.push_str(&format!(
+                "; order {}X is the 1X of {}",
+                fmt_tick(cs.order),
+                own.join(", ")
+            ));
+        }
+    }
     format!(
-        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {}{note}",
+        "{}X critical speed · {}\n{:.2} {} ({})\nζ = {}{shaft}{note}",
         fmt_tick(cs.order),
         cs.whirl,
         u.from_rad_s(cs.speed),
@@ -675,6 +696,40 @@ fn critical_tooltip(cs: &whirl_solver::analysis::CriticalSpeed, u: SpeedUnit) ->
         others.join(", "),
         fixed(cs.zeta, 4)
     )
+}
+
+/// The shafts that share one 1X order line: the rotors turning at that ratio to the reference
+/// speed (and no offset), by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShaftGroup {
+    /// The order, the shafts' speed ratio.
+    pub order: f64,
+    /// Their rotor indices.
+    pub rotors: Vec<usize>,
+    /// Their names, joined by "/".
+    pub names: String,
+}
+
+/// The shaft groups of `model` whose order is among `orders`, in the order of `orders`.
+pub fn shaft_groups(model: &FeModel, orders: &[f64]) -> Vec<ShaftGroup> {
+    orders
+        .iter()
+        .filter_map(|&order| {
+            let rotors: Vec<usize> = (model.rotors.iter().enumerate())
+                .filter(|(_, r)| r.speed_offset == 0.0 && r.speed_ratio.abs() == order)
+                .map(|(i, _)| i)
+                .collect();
+            let names: Vec<&str> = rotors
+                .iter()
+                .map(|&i| model.rotors[i].name.as_str())
+                .collect();
+            (!rotors.is_empty()).then(|| ShaftGroup {
+                order,
+                names: names.join("/"),
+                rotors,
+            })
+        })
+        .collect()
 }
 
 /// Room for labels on a plot: each label takes the first of its candidate places that lies

@@ -1490,3 +1490,75 @@ fn a_geared_shaft_brings_its_own_1x_order() {
     settle(&mut h);
     assert_eq!(h.state().settings.orders, vec![1.0, 2.0]);
 }
+
+/// With shafts at different speeds the header lists each shaft's own 1X critical speeds: the
+/// crossings of its speed-ratio order line by its own modes. The gearbox's shafts are not
+/// coupled (no mesh stiffness), so the reference is each shaft modelled alone on its own
+/// bearings: every value listed is a critical speed of that shaft alone at its order, none is
+/// the other shaft's, and every crossing of that order by a mode of the shaft alone is listed.
+#[test]
+fn each_geared_shaft_lists_its_own_1x_critical_speeds() {
+    use whirl_solver::analysis::{self, Whirl};
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    h.state_mut().open(&shipped("two_rotor_gearbox.toml"));
+    settle(&mut h);
+    let sweep = h.state().sweep.clone().expect("a sweep");
+    let node = h.get_by_label_contains("1X critical ·").accesskit_node();
+    let text = node.value().or(node.label()).unwrap_or_default();
+    let top = 10_000.0 * std::f64::consts::PI / 30.0;
+    let (doc, _) = whirl_solver::model::load_file(&shipped("two_rotor_gearbox.toml")).unwrap();
+    // The critical speeds (rpm) of one shaft alone at its own order.
+    let alone = |name: &str, prefix: &str| {
+        let mut d = doc.clone();
+        d.rotors.retain(|r| r.name == name);
+        d.bearings.retain(|b| b.node.starts_with(prefix));
+        let order = d.rotors[0].speed_ratio;
+        let model = whirl_solver::model::FeModel::from_document(&d).unwrap();
+        let system = whirl_solver::assembly::System::assemble(&model);
+        let crit = analysis::critical_speeds(&model, &system, &[order], top).unwrap();
+        let rpm: Vec<f64> = crit
+            .iter()
+            .filter(|c| !matches!(c.whirl, Whirl::Ax | Whirl::Tr))
+            .map(|c| SpeedUnit::Rpm.from_rad_s(c.speed))
+            .collect();
+        (order, rpm)
+    };
+    let shafts = [alone("input", "in."), alone("output", "out.")];
+    let listed = |name: &str| -> Vec<f64> {
+        let part = text
+            .split(" · ")
+            .find_map(|p| p.strip_prefix(name))
+            .unwrap_or_else(|| panic!("no list for {name}: {text}"));
+        let part = part.split(':').nth(1).unwrap_or_default();
+        part.split(',')
+            .filter_map(|v| v.trim().trim_end_matches(" rpm").parse().ok())
+            .collect()
+    };
+    let near = |v: f64, list: &[f64]| list.iter().any(|r| (r - v).abs() <= 0.51);
+    for (k, name) in ["input", "output"].into_iter().enumerate() {
+        let (order, own) = &shafts[k];
+        let (_, other) = &shafts[1 - k];
+        let got = listed(name);
+        assert!(got.len() >= 2, "{name}: {got:?} in {text}");
+        for v in &got {
+            assert!(
+                near(*v, own),
+                "{name}: {v} rpm is no root of it alone {own:?}"
+            );
+            assert!(!near(*v, other), "{name}: {v} rpm is the other shaft's");
+        }
+        // Every crossing of this shaft's order by one of its own modes is in the list.
+        for x in sweep.crossings.iter().filter(|x| x.order == *order) {
+            let rpm = SpeedUnit::Rpm.from_rad_s(x.speed);
+            let mine = own.iter().any(|r| (r - rpm).abs() < 1e-3 * r);
+            if mine && x.whirl.is_lateral() {
+                assert!(
+                    got.iter().any(|v| (v - rpm).abs() < 1e-3 * rpm + 0.5),
+                    "{name}: crossing at {rpm:.1} rpm not listed in {text}"
+                );
+            }
+        }
+    }
+}
