@@ -1257,6 +1257,9 @@ impl WhirlApp {
                 match pane {
                     Pane::Mode => place(ui, rect, &mut |ui| self.view_mode(ui)),
                     Pane::Table => place(ui, rect, &mut |ui| {
+                        // Solid bars: a table wider than its pane (energy columns of several
+                        // rotors) shows that it scrolls.
+                        ui.spacing_mut().scroll = egui::style::ScrollStyle::solid();
                         egui::ScrollArea::both()
                             .id_salt("table")
                             .show(ui, |ui| self.view_table(ui));

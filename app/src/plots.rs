@@ -812,20 +812,21 @@ fn legend(
     keep: &[Rect],
 ) -> Rect {
     let p = ui.painter();
-    let items: Vec<(&str, Color32)> = if by_log_dec {
+    // (full name, short name) of each entry.
+    let items: Vec<((&str, &str), Color32)> = if by_log_dec {
         vec![
-            ("log dec ≥ 0.5", logdec_color(0.5)),
-            ("log dec 0", logdec_color(0.0)),
-            ("unstable", logdec_color(-0.5)),
+            (("log dec ≥ 0.5", "δ ≥ 0.5"), logdec_color(0.5)),
+            (("log dec 0", "δ 0"), logdec_color(0.0)),
+            (("unstable", "δ < 0"), logdec_color(-0.5)),
         ]
     } else {
         let has = |ws: &[Whirl]| shown.is_none_or(|s| s.iter().any(|w| ws.contains(w)));
         [
-            ("forward", &[Whirl::Fw, Whirl::Fp][..]),
-            ("backward", &[Whirl::Bw, Whirl::Bp][..]),
-            ("mixed", &[Whirl::Mx][..]),
-            ("planar", &[Whirl::Ln][..]),
-            ("axial/torsional", &[Whirl::Ax, Whirl::Tr][..]),
+            (("forward", "FW"), &[Whirl::Fw, Whirl::Fp][..]),
+            (("backward", "BW"), &[Whirl::Bw, Whirl::Bp][..]),
+            (("mixed", "MX"), &[Whirl::Mx][..]),
+            (("planar", "LN"), &[Whirl::Ln][..]),
+            (("axial/torsional", "AX/TR"), &[Whirl::Ax, Whirl::Tr][..]),
         ]
         .into_iter()
         .filter(|(_, ws)| has(ws))
@@ -835,11 +836,21 @@ fn legend(
     if items.is_empty() {
         return Rect::NOTHING;
     }
-    let size = vec2(120.0, 16.0 * items.len() as f32 + 6.0);
-    // A plot too small to spare the room goes without (its curves' hover tells their whirl).
-    if plot.width() < 3.0 * size.x || plot.height() < 3.0 * size.y {
+    // The full legend where the plot is three legends wide and high, else a compact one (short
+    // names, smaller rows) where that fits three times across and 2.5 times down; a plot
+    // smaller still goes without (its curves' hover tells their whirl).
+    let fits = |size: egui::Vec2, high: f32| {
+        plot.width() >= 3.0 * size.x && plot.height() >= high * size.y
+    };
+    let full = vec2(120.0, 16.0 * items.len() as f32 + 6.0);
+    let short = vec2(62.0, 13.0 * items.len() as f32 + 6.0);
+    let (size, row, font, compact) = if fits(full, 3.0) {
+        (full, 16.0, 11.0, false)
+    } else if fits(short, 2.5) {
+        (short, 13.0, 10.0, true)
+    } else {
         return Rect::NOTHING;
-    }
+    };
     let inner = plot.shrink(4.0);
     // The four corners first, then places along the edges and across the middle, which are
     // taken only where they hide fewer points than any corner by more than a few.
@@ -866,19 +877,18 @@ fn legend(
     p.rect_filled(bg, 3.0, Color32::from_rgba_unmultiplied(255, 255, 255, 170));
     let x = bg.left() + 4.0;
     let mut y = bg.top() + 4.0;
-    for (name, c) in items {
-        p.line_segment(
-            [pos2(x, y + 6.0), pos2(x + 18.0, y + 6.0)],
-            Stroke::new(3.0, c),
-        );
+    let stub = if compact { 12.0 } else { 18.0 };
+    for ((name, short), c) in items {
+        let mid = y + row / 2.0 - 2.0;
+        p.line_segment([pos2(x, mid), pos2(x + stub, mid)], Stroke::new(3.0, c));
         p.text(
-            pos2(x + 24.0, y + 6.0),
+            pos2(x + stub + 6.0, mid),
             Align2::LEFT_CENTER,
-            name,
-            FontId::proportional(11.0),
+            if compact { short } else { name },
+            FontId::proportional(font),
             Color32::from_gray(30),
         );
-        y += 16.0;
+        y += row;
     }
     bg
 }
@@ -2307,9 +2317,12 @@ mod tests {
             got.push(legend(ui, plot, false, None, &top, &[label]));
             // Nothing anywhere: top left.
             got.push(legend(ui, plot, false, None, &[], &[]));
-            // A plot not three legends wide: none.
+            // A plot not three legends wide: the compact legend, and none on a plot not
+            // three compact ones wide.
             let small = Rect::from_min_size(plot.min, vec2(300.0, 400.0));
             got.push(legend(ui, small, false, None, &[], &[]));
+            let tiny = Rect::from_min_size(plot.min, vec2(160.0, 400.0));
+            got.push(legend(ui, tiny, false, None, &[], &[]));
             // Curves through all four corners, none through the middle: the legend goes
             // where it hides none of them.
             corners = (0..40)
@@ -2331,11 +2344,17 @@ mod tests {
         assert_eq!(got[0].left_bottom(), inner.left_bottom(), "{:?}", got[0]);
         assert_eq!(got[1].right_bottom(), inner.right_bottom(), "{:?}", got[1]);
         assert_eq!(got[2].left_top(), inner.left_top(), "{:?}", got[2]);
-        assert!(!got[3].is_positive(), "{:?}", got[3]);
         assert!(
-            !corners.iter().any(|q| got[4].expand(4.0).contains(*q)),
+            got[3].is_positive() && got[3].width() < got[2].width() / 1.5,
+            "{:?} beside the full {:?}",
+            got[3],
+            got[2]
+        );
+        assert!(!got[4].is_positive(), "{:?}", got[4]);
+        assert!(
+            !corners.iter().any(|q| got[5].expand(4.0).contains(*q)),
             "{:?} hides curve points",
-            got[4]
+            got[5]
         );
     }
 }
