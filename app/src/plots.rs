@@ -1960,14 +1960,41 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         (sd, ad, jd, palette::egui(palette::BACKWARD), 1.8),
     ] {
         // Each branch as a joined line; a jump between two speeds is drawn where it happens,
-        // as a step: each side's branch carried to the midpoint, and a dashed drop between.
+        // as a step: each side's branch continued along its own slope to the midpoint, and a
+        // dashed drop between.
         let at = |i: usize| ax.to_screen(unit.from_rad_s(s[i]), a[i] * k);
+        let n = s.len().min(a.len());
+        let jumped = |i: usize| i > 0 && i < n && jumps.contains(&(s[i - 1], s[i]));
+        // The branch through point `i` and its neighbour `j` (same branch) carried to `x`.
+        let along = |i: usize, j: usize, x: f64| {
+            let run = s[j] - s[i];
+            if run == 0.0 {
+                a[i] * k
+            } else {
+                (a[i] + (a[j] - a[i]) * (x - s[i]) / run) * k
+            }
+        };
         let mut run: Vec<Pos2> = Vec::new();
-        for i in 0..s.len().min(a.len()) {
-            let jumped = i > 0 && jumps.contains(&(s[i - 1], s[i]));
-            if jumped {
-                let mid = unit.from_rad_s(0.5 * (s[i - 1] + s[i]));
-                let (y0, y1) = (a[i - 1] * k, a[i] * k);
+        for i in 0..n {
+            if jumped(i) {
+                let mid_rad = 0.5 * (s[i - 1] + s[i]);
+                let mid = unit.from_rad_s(mid_rad);
+                let (u, v) = (a[i - 1] * k, a[i] * k);
+                let mut y0 = if i >= 2 && !jumped(i - 1) {
+                    along(i - 1, i - 2, mid_rad)
+                } else {
+                    u
+                };
+                let mut y1 = if i + 1 < n && !jumped(i + 1) {
+                    along(i, i + 1, mid_rad)
+                } else {
+                    v
+                };
+                // Continued slopes that would cross each other (or go below zero) give way to
+                // the levels themselves.
+                if (y0 - y1) * (u - v) <= 0.0 || y0 < 0.0 || y1 < 0.0 {
+                    (y0, y1) = (u, v);
+                }
                 run.push(ax.to_screen(mid, y0));
                 p.add(Shape::line(std::mem::take(&mut run), Stroke::new(w, c)));
                 p.extend(Shape::dashed_line(
