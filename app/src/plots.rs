@@ -1443,7 +1443,7 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         pos2(rect.center().x, rect.top() + 6.0),
         Align2::CENTER_TOP,
         format!(
-            "Polar plot at {name} ({lu}; points labelled in {}){}",
+            "Polar plot at {name} ({lu}; phase φ of a·cos(Ωt + φ); points labelled in {}){}",
             unit_label(unit),
             linear_only(&sweep.model)
         ),
@@ -1478,6 +1478,22 @@ pub fn polar(ui: &mut Ui, sweep: &Sweep, unit: SpeedUnit) {
         [ax.to_screen(0.0, -amax), ax.to_screen(0.0, amax)],
         Stroke::new(1.0, Color32::from_gray(160)),
     );
+    // The phase φ of x = a·cos(Ωt + φ) at the axes' ends, anticlockwise from the right.
+    for (text, (x, y), align) in [
+        ("0°", (amax, 0.0), Align2::RIGHT_BOTTOM),
+        ("90°", (0.0, amax), Align2::LEFT_TOP),
+        ("±180°", (-amax, 0.0), Align2::LEFT_BOTTOM),
+        ("−90°", (0.0, -amax), Align2::LEFT_BOTTOM),
+    ] {
+        let g = p.layout_no_wrap(
+            text.to_owned(),
+            FontId::proportional(11.0),
+            Color32::from_gray(90),
+        );
+        let r = align.anchor_size(ax.to_screen(x, y) + vec2(3.0, -2.0), g.size());
+        labels.take(r);
+        p.galley(r.min, g, Color32::from_gray(90));
+    }
     let pts: Vec<Pos2> = amp
         .iter()
         .zip(&phase)
@@ -1866,20 +1882,39 @@ pub fn history(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             .step_by(per)
             .map(|(t, s)| ax.to_screen(*t, -1.1 * amax + 2.2 * amax * s / smax))
             .collect();
-    p.add(Shape::line(
-        pts,
-        Stroke::new(1.5, Color32::from_rgb(230, 120, 0)),
-    ));
+    let orange = Color32::from_rgb(230, 120, 0);
+    p.add(Shape::line(pts, Stroke::new(1.5, orange)));
+    // The speed axis along the right edge: ticks at round speeds, in the trace's colour.
+    let text = Color32::from_rgb(200, 100, 0);
+    let top = unit.from_rad_s(smax);
+    for v in nice_ticks(0.0, top, 5)
+        .into_iter()
+        .filter(|&v| v >= 0.0 && v <= top * (1.0 + 1e-9))
+    {
+        let y = ax.to_screen(0.0, -1.1 * amax + 2.2 * amax * v / top).y;
+        let x = ax.rect.right();
+        p.line_segment([pos2(x - 5.0, y), pos2(x, y)], Stroke::new(1.0, text));
+        let align = if y < ax.rect.top() + 10.0 {
+            Align2::RIGHT_TOP
+        } else if y > ax.rect.bottom() - 10.0 {
+            Align2::RIGHT_BOTTOM
+        } else {
+            Align2::RIGHT_CENTER
+        };
+        p.text(
+            pos2(x - 7.0, y),
+            align,
+            fmt_tick(v),
+            FontId::proportional(10.0),
+            text,
+        );
+    }
     p.text(
-        ax.rect.right_top() + vec2(-4.0, 4.0),
+        ax.rect.right_top() + vec2(-40.0, 4.0),
         Align2::RIGHT_TOP,
-        format!(
-            "speed (orange), top {:.0} {}",
-            unit.from_rad_s(smax),
-            unit_label(unit)
-        ),
+        format!("speed ({}, orange)", unit_label(unit)),
         FontId::proportional(11.0),
-        Color32::from_rgb(200, 100, 0),
+        text,
     );
 }
 
