@@ -337,3 +337,62 @@ fn a_station_a_hair_after_the_previous_one_is_refused() {
     assert!(shown.starts_with("bad.toml:"), "{shown}");
     assert!(shown.contains("merge the two stations"), "{shown}");
 }
+
+/// The `[analysis]` section: each rule broken gives its field and line; a good one loads and
+/// comes back the same from a saved file.
+#[test]
+fn analysis_settings_are_checked() {
+    let with = |body: &str| format!("{GOOD}[analysis]\n{body}\n");
+    expect(
+        &with("speed_range = [300.0, 100.0]"),
+        21,
+        "analysis.speed_range: [300, 100] must be [from, to] in rad/s with 0 ≤ from < to",
+    );
+    expect(&with("speed_range = [0.0, 2e7]"), 21, "≤ 1e7");
+    expect(
+        &with("speed_count = 1"),
+        21,
+        "analysis.speed_count: 1 must be 2 to 2001",
+    );
+    expect(&with("modes = 0"), 21, "analysis.modes: 0 must be 1 to 200");
+    expect(
+        &with("orders = [1.0, -2.0]"),
+        21,
+        "analysis.orders[1]: -2 must be above 0 and at most 1000",
+    );
+    expect(
+        &with("orders = []"),
+        21,
+        "analysis.orders: give at least one order",
+    );
+    expect(
+        &with("operating = [0.0, 100.0]"),
+        21,
+        "analysis.operating: [0, 100] must be [from, to] in rad/s with 0 < from < to",
+    );
+    expect(&with("top = 3.0"), 21, "unknown field `top`");
+    expect(&with("speed_range = 100.0"), 21, "invalid type");
+
+    let text = with(
+        "speed_range = [0.0, 500.0]\nspeed_count = 26\nmodes = 6\norders = [1.0, 2.0]\n\
+         operating = [200.0, 250.0]",
+    );
+    let (doc, model) = load_str(&text, "good.toml").unwrap();
+    let a = &doc.analysis;
+    assert_eq!(a.speed_range, Some([0.0, 500.0]));
+    assert_eq!(a.speed_count, Some(26));
+    assert_eq!(a.modes, Some(6));
+    assert_eq!(a.orders, Some(vec![1.0, 2.0]));
+    assert_eq!(a.operating, Some([200.0, 250.0]));
+    assert_eq!(&model.analysis, a);
+    let sweep = a.sweep(101).unwrap();
+    assert_eq!((sweep.len(), sweep[0], sweep[25]), (26, 0.0, 500.0));
+    assert!((sweep[1] - 20.0).abs() < 1e-12);
+    let saved = toml::to_string_pretty(&doc).unwrap();
+    assert!(saved.contains("[analysis]"), "{saved}");
+    assert_eq!(load_str(&saved, "saved.toml").unwrap().0, doc);
+    // A model without the section saves none.
+    let (plain, _) = load_str(GOOD, "good.toml").unwrap();
+    assert!(plain.analysis.is_empty());
+    assert!(!toml::to_string_pretty(&plain).unwrap().contains("analysis"));
+}

@@ -9,6 +9,7 @@ use std::sync::mpsc::{Receiver, channel};
 use egui::{Color32, Key, KeyboardShortcut, Modifiers, RichText, Ui};
 use web_time::{Duration, Instant};
 use whirl_solver::analysis::Mode;
+use whirl_solver::model::document::AnalysisSpec;
 use whirl_solver::model::{Document, ModelError, parse_document};
 use whirl_solver::units::SpeedUnit;
 
@@ -288,6 +289,9 @@ pub struct WhirlApp {
     /// Every shaft's own 1X order of the model as last solved (1, and each geared rotor's
     /// speed ratio): while the orders are these, they follow the model's rotors.
     shaft_orders: Vec<f64>,
+    /// The settings a model without an `[analysis]` section gets (the defaults, or an imported
+    /// deck's CAMPBLL speeds); the section's fields override them ([`Self::settings_from_doc`]).
+    base_settings: Settings,
     dialogs: Option<Receiver<Picked>>,
     screenshots: Option<Receiver<Arc<egui::ColorImage>>>,
     right_tab: View,
@@ -364,6 +368,7 @@ impl WhirlApp {
             renders: None,
             orders_text: "1".into(),
             shaft_orders: vec![1.0],
+            base_settings: Settings::default(),
             dialogs: None,
             screenshots: None,
             right_tab: View::Stability,
@@ -372,6 +377,8 @@ impl WhirlApp {
             last_time: None,
             scene_cache: None,
         };
+        app.settings_from_doc();
+        app.mode_speed = app.default_mode_speed();
         app.resolve();
         app
     }
@@ -387,7 +394,10 @@ impl WhirlApp {
         // Orders the user has not changed from the model's shaft orders follow them: opening a
         // gearbox, or editing a rotor's speed ratio, adds (or moves) that shaft's 1X line.
         let shafts = self.doc.shaft_orders();
-        if self.settings.orders == self.shaft_orders && shafts != self.shaft_orders {
+        if self.doc.analysis.orders.is_none()
+            && self.settings.orders == self.shaft_orders
+            && shafts != self.shaft_orders
+        {
             self.set_orders(shafts.clone());
         }
         self.shaft_orders = shafts;
@@ -667,16 +677,74 @@ impl WhirlApp {
         self.replaced = true;
         self.selection = None;
         self.mode_picked = false;
-        self.mode_speed = DEFAULT_MODE_SPEED;
         self.camera = Camera::default();
+        self.settings_from_doc();
+        self.mode_speed = self.default_mode_speed();
         self.resolve();
+    }
+
+    /// The speed whose modes are shown first: 4000 rpm, or the middle of the sweep where that
+    /// lies outside it (a model whose `[analysis]` range ends below).
+    fn default_mode_speed(&self) -> f64 {
+        let s = &self.settings.speeds;
+        match (s.first(), s.last()) {
+            (Some(&lo), Some(&hi)) if !(lo..=hi).contains(&DEFAULT_MODE_SPEED) => 0.5 * (lo + hi),
+            _ => DEFAULT_MODE_SPEED,
+        }
+    }
+
+    /// The analysis settings of the document: its `[analysis]` section over the base settings
+    /// (an open, an undo or a redo brings the file's settings with it; a field the section
+    /// leaves out takes the base value).
+    pub fn settings_from_doc(&mut self) {
+        let a = self.doc.analysis.clone();
+        let base = &self.base_settings;
+        let n = a.speed_count.unwrap_or(base.speeds.len()).max(2);
+        let (lo, hi) = match a.speed_range {
+            Some([lo, hi]) => (lo, hi),
+            None => (
+                base.speeds.first().copied().unwrap_or(0.0),
+                base.speeds.last().copied().unwrap_or(1.0),
+            ),
+        };
+        self.settings.speeds = if a.speed_range.is_none() && a.speed_count.is_none() {
+            base.speeds.clone()
+        } else {
+            (0..n)
+                .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                .collect()
+        };
+        self.settings.modes = a.modes.unwrap_or(base.modes);
+        let orders = a
+            .orders
+            .map(crate::cli::each_once)
+            .unwrap_or_else(|| self.doc.shaft_orders());
+        self.set_orders(orders);
+        self.shaft_orders = self.doc.shaft_orders();
+        self.operating = a.operating.map(|[lo, hi]| (lo, hi));
+    }
+
+    /// Writes the analysis settings shown into the document's `[analysis]` section (an edit:
+    /// it is saved with the model, and undone as one).
+    fn settings_to_doc(&mut self) {
+        let s = &self.settings;
+        let a = &mut self.doc.analysis;
+        if let (Some(&lo), Some(&hi)) = (s.speeds.first(), s.speeds.last()) {
+            a.speed_range = Some([lo, hi]);
+            a.speed_count = Some(s.speeds.len());
+        }
+        a.modes = Some(s.modes);
+        a.operating = self.operating.map(|(lo, hi)| [lo, hi]);
     }
 
     /// Takes an opened model as the document, solves it and shows its import report.
     fn adopt(&mut self, imported: whirl_solver::interop::Imported, path: &Path) {
         // A deck's CAMPBLL speeds are the sweep it asks for.
+        // A new model starts from the default settings, which its `[analysis]` section (or
+        // a deck's CAMPBLL speeds) overrides.
+        self.base_settings = Settings::default();
         if let Some(s) = imported.speeds.filter(|s| s.len() >= 2) {
-            self.settings.speeds = s;
+            self.base_settings.speeds = s;
         }
         let doc = imported.doc;
         let foreign = imported.format != whirl_solver::interop::Format::Whirl;
@@ -741,6 +809,7 @@ impl WhirlApp {
         if let Some(d) = self.undo.pop() {
             self.redo.push(std::mem::replace(&mut self.doc, d));
             self.replaced = true;
+            self.settings_from_doc();
             self.resolve();
         }
     }
@@ -750,6 +819,7 @@ impl WhirlApp {
         if let Some(d) = self.redo.pop() {
             self.undo.push(std::mem::replace(&mut self.doc, d));
             self.replaced = true;
+            self.settings_from_doc();
             self.resolve();
         }
     }
@@ -1115,12 +1185,7 @@ impl WhirlApp {
         req.speed = Some(self.mode_speed);
         req.mode = Some(self.selected_mode);
         req.phase = self.anim.phase / std::f64::consts::TAU;
-        req.max_speed = self
-            .settings
-            .speeds
-            .last()
-            .copied()
-            .unwrap_or(req.max_speed);
+        req.max_speed = self.settings.speeds.last().copied();
         req.look = Some(crate::render::Look {
             settings: self.settings.clone(),
             unit: self.unit,
@@ -1667,6 +1732,7 @@ impl WhirlApp {
         let mut n = self.settings.speeds.len();
         let mut modes = self.settings.modes;
         let old = (top, n, modes);
+        let old_operating = self.operating;
         let mut orders: Option<Vec<f64>> = None;
         egui::Grid::new("analysis").show(ui, |ui| {
             ui.label("Top speed");
@@ -1683,14 +1749,22 @@ impl WhirlApp {
             ui.end_row();
             ui.label("Speeds");
             named(
-                ui.add(egui::DragValue::new(&mut n).range(2..=2001).speed(0.5)),
+                ui.add(
+                    egui::DragValue::new(&mut n)
+                        .range(2..=AnalysisSpec::MAX_SPEEDS)
+                        .speed(0.5),
+                ),
                 egui::Role::SpinButton,
                 "speed count",
             );
             ui.end_row();
             ui.label("Tracked modes");
             named(
-                ui.add(egui::DragValue::new(&mut modes).range(1..=60).speed(0.2)),
+                ui.add(
+                    egui::DragValue::new(&mut modes)
+                        .range(1..=AnalysisSpec::MAX_MODES)
+                        .speed(0.2),
+                ),
                 egui::Role::SpinButton,
                 "tracked modes",
             );
@@ -1767,11 +1841,13 @@ impl WhirlApp {
             });
             ui.end_row();
         });
+        // Every change goes into the document's `[analysis]` section: an edit like any other
+        // (one undo step, saved with the model), which the edit check after the frame solves.
         if let Some(o) = orders
             && o != self.settings.orders
         {
-            self.settings.orders = o;
-            self.resolve();
+            self.settings.orders = o.clone();
+            self.doc.analysis.orders = Some(o);
         }
         // A top speed counts as changed beyond round-off only: 1 rpm comes back from rad/s as
         // 0.9999999999999999, which the field's range clamps to 1, and an exact comparison
@@ -1779,10 +1855,21 @@ impl WhirlApp {
         let moved = (top - old.0).abs() > 1e-9 * old.0.abs().max(1.0);
         if moved || (n, modes) != (old.1, old.2) {
             let top = u.to_rad_s(top);
+            let from = self.settings.speeds.first().copied().unwrap_or(0.0);
+            let from = if from < top { from } else { 0.0 };
             let n = n.max(2);
-            self.settings.speeds = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
+            self.settings.speeds = (0..n)
+                .map(|i| from + (top - from) * i as f64 / (n - 1) as f64)
+                .collect();
             self.settings.modes = modes.max(1);
-            self.resolve();
+            self.settings_to_doc();
+        }
+        // As the top speed: a change beyond the unit round trip's round-off only.
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0);
+        match (self.operating, old_operating) {
+            (Some(a), Some(b)) if close(a.0, b.0) && close(a.1, b.1) => self.operating = Some(b),
+            (a, b) if a != b => self.settings_to_doc(),
+            _ => {}
         }
     }
 

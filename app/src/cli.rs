@@ -64,9 +64,10 @@ enum Command {
         /// speed ratio of each rotor geared to another ratio: every shaft's own 1X].
         #[arg(long, allow_hyphen_values = true)]
         orders: Option<String>,
-        /// Highest speed reported, with a unit (above 0, at most 1e7 rad/s).
-        #[arg(long, default_value = "30000rpm", allow_hyphen_values = true)]
-        max: String,
+        /// Highest speed reported, with a unit (above 0, at most 1e7 rad/s) [default: the top of
+        /// the model's `analysis.speed_range`, else 30000rpm].
+        #[arg(long, allow_hyphen_values = true)]
+        max: Option<String>,
         /// Eigensolver: dense (every root; the reference), sparse (the lowest --modes per
         /// order), or auto (sparse above 300 DOFs).
         #[arg(long, default_value = "auto")]
@@ -155,15 +156,16 @@ enum Command {
 struct UnbalanceArgs {
     /// Model file (whirl/1 TOML) with `[[unbalances]]`.
     model: PathBuf,
-    /// Speed range start:stop:count, e.g. 0:10000rpm:401 (0 to 1e7 rad/s).
-    #[arg(long, default_value = "0:10000rpm:401", allow_hyphen_values = true)]
-    speeds: String,
+    /// Speed range start:stop:count, e.g. 0:10000rpm:401 (0 to 1e7 rad/s) [default: the model's
+    /// `analysis.speed_range` in 401 speeds, else 0:10000rpm:401].
+    #[arg(long, allow_hyphen_values = true)]
+    speeds: Option<String>,
     /// Output DOF NODE:x|y|z, a free one (repeatable); default: x and y at every disk and
     /// unbalance node.
     #[arg(long)]
     probe: Vec<String>,
     /// Operating speed range MIN:MAX with a unit (e.g. 3000:3600rpm; 0 < MIN < MAX ≤ 1e7
-    /// rad/s), for separation margins.
+    /// rad/s), for separation margins [default: the model's `analysis.operating`].
     #[arg(long, allow_hyphen_values = true)]
     operating: Option<String>,
     #[command(flatten)]
@@ -195,9 +197,11 @@ struct HarmonicArgs {
     /// Model file (whirl/1 TOML) with nonlinear elements (`cubic` bearings, `[[rubs]]`,
     /// `[[squeeze_films]]`, `[[cracks]]`) and `[[unbalances]]`.
     model: PathBuf,
-    /// Speed range start:stop:count, every speed above 0 and at most 1e7 rad/s.
-    #[arg(long, default_value = "60:300rad/s:241", allow_hyphen_values = true)]
-    speeds: String,
+    /// Speed range start:stop:count, every speed above 0 and at most 1e7 rad/s [default: the
+    /// model's `analysis.speed_range` in 241 speeds (a range from 0 starts one step above it),
+    /// else 60:300rad/s:241].
+    #[arg(long, allow_hyphen_values = true)]
+    speeds: Option<String>,
     /// Harmonics of the rotor speed kept (1 to 50).
     #[arg(long, default_value = "3", allow_hyphen_values = true)]
     harmonics: String,
@@ -498,7 +502,7 @@ pub fn run() -> ExitCode {
         } => critical(
             model.as_deref(),
             orders.as_deref(),
-            &max,
+            max.as_deref(),
             &method,
             &modes,
             json,
@@ -1046,8 +1050,19 @@ fn response_output(
 }
 
 fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
+    let given = a
+        .speeds
+        .as_deref()
+        .map(|r| range_arg("--speeds", r, Quantity::Speed))
+        .transpose()?;
     let (model, system) = load(Some(&a.model))?;
-    let speeds = range_arg("--speeds", &a.speeds, Quantity::Speed)?;
+    let speeds = given.unwrap_or_else(|| {
+        let [lo, hi] = model
+            .analysis
+            .speed_range
+            .unwrap_or([0.0, 10_000.0 * std::f64::consts::PI / 30.0]);
+        spread(lo, hi, 401)
+    });
     let opts = parse_response_method(&a.out.method, &a.out.modes)?;
     let mut probes = Vec::new();
     for p in &a.probe {
@@ -1057,7 +1072,7 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
         probes = default_probes(&model, &system)?;
     }
     let operating = match &a.operating {
-        None => None,
+        None => model.analysis.operating.map(|[lo, hi]| (lo, hi)),
         Some(s) => {
             let bad = || {
                 user(format!(
@@ -1195,8 +1210,18 @@ fn harmonic(a: &HarmonicArgs) -> Result<String, Failure> {
         Direction, HarmonicOptions, constant_term, harmonic_balance, peak_over_period,
         synchronous_amplitude,
     };
+    let given = a
+        .speeds
+        .as_deref()
+        .map(|r| range_arg("--speeds", r, Quantity::PositiveSpeed))
+        .transpose()?;
     let (model, system) = load(Some(&a.model))?;
-    let speeds = range_arg("--speeds", &a.speeds, Quantity::PositiveSpeed)?;
+    let speeds = given.unwrap_or_else(|| match model.analysis.speed_range {
+        // Every harmonic-balance speed lies above 0: a range from rest starts a step above.
+        Some([0.0, hi]) => spread(hi / 241.0, hi, 241),
+        Some([lo, hi]) => spread(lo, hi, 241),
+        None => spread(60.0, 300.0, 241),
+    });
     let nh = parse_positive("--harmonics", &a.harmonics)?;
     if nh > 50 {
         return Err(user(format!("error: --harmonics {nh}: at most 50")));
@@ -1851,9 +1876,9 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
         })?;
     req.size = parse_size(&a.size)?;
     match (&a.max, deck_speeds) {
-        (Some(m), _) => req.max_speed = speed_arg("--max", m, Quantity::PositiveSpeed)?,
+        (Some(m), _) => req.max_speed = Some(speed_arg("--max", m, Quantity::PositiveSpeed)?),
         (None, Some(s)) if s.len() >= 2 => {
-            req.max_speed = s.last().copied().unwrap_or(req.max_speed);
+            req.max_speed = s.last().copied();
             req.speeds = Some(s);
         }
         (None, _) => {}
@@ -2432,17 +2457,20 @@ struct CampbellArgs {
     /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
     model: Option<PathBuf>,
     /// Speed range start:stop:count, e.g. 0:10000rpm:101, 0 to 1e7 rad/s (default: a Nastran
-    /// deck's CAMPBLL speeds, else 0:10000rpm:101). For a rotor turning the other way, reverse
+    /// deck's CAMPBLL speeds, else the model's `analysis.speed_range` and `speed_count` (101
+    /// speeds unless it says), else 0:10000rpm:101). For a rotor turning the other way, reverse
     /// its axis in the model: a sweep through zero would swap forward and backward whirl
     /// mid-curve.
     #[arg(long, allow_hyphen_values = true)]
     speeds: Option<String>,
     /// Number of curves tracked (lowest modes, and the partner of a repeated eigenvalue
-    /// that one of them belongs to; a note says so when the model has fewer).
-    #[arg(long, default_value = "12", allow_hyphen_values = true)]
-    modes: String,
-    /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000) [default: 1,
-    /// and the speed ratio of each rotor geared to another ratio: every shaft's own 1X].
+    /// that one of them belongs to; a note says so when the model has fewer) [default: the
+    /// model's `analysis.modes`, else 12].
+    #[arg(long, allow_hyphen_values = true)]
+    modes: Option<String>,
+    /// Excitation orders for crossings, e.g. 1,2,0.5 (each above 0, at most 1000) [default: the
+    /// model's `analysis.orders`, else 1 and the speed ratio of each rotor geared to another
+    /// ratio: every shaft's own 1X].
     #[arg(long, allow_hyphen_values = true)]
     orders: Option<String>,
     /// NC2O matching threshold in (0, 1].
@@ -2460,6 +2488,23 @@ struct CampbellArgs {
     /// Eigensolver: dense, sparse, or auto (sparse above 300 DOFs).
     #[arg(long, default_value = "auto")]
     method: String,
+}
+
+/// `n` speeds evenly from `a` to `b`, rad/s.
+fn spread(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// The excitation orders a model asks for: its `analysis.orders`, else every shaft's own 1X.
+fn model_orders(model: &FeModel) -> Vec<f64> {
+    model
+        .analysis
+        .orders
+        .clone()
+        .map(each_once)
+        .unwrap_or_else(|| model.shaft_orders())
 }
 
 /// A positive whole number given to `flag`.
@@ -2522,10 +2567,17 @@ pub fn each_once(v: Vec<f64>) -> Vec<f64> {
 
 fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let path = a.model.as_deref();
-    let range = a.speeds.as_deref().unwrap_or("0:10000rpm:101");
-    let speeds = range_arg("--speeds", range, Quantity::Speed)?;
-    let modes = parse_positive("--modes", &a.modes)?;
-    // Checked before the model is read; without --orders, every shaft's own 1X once it is.
+    let given_speeds = a
+        .speeds
+        .as_deref()
+        .map(|r| range_arg("--speeds", r, Quantity::Speed))
+        .transpose()?;
+    let given_modes = a
+        .modes
+        .as_deref()
+        .map(|m| parse_positive("--modes", m))
+        .transpose()?;
+    // Checked before the model is read; without --orders, the model's own orders once it is.
     let given_orders = a.orders.as_deref().map(parse_orders).transpose()?;
     let threshold = match a.threshold.parse::<f64>() {
         Ok(t) if t > 0.0 && t <= 1.0 => t,
@@ -2538,8 +2590,10 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     };
     let method = parse_method_or_auto(&a.method)?;
     let (model, system, deck_speeds) = load_with_speeds(path)?;
-    let orders = given_orders.unwrap_or_else(|| model.shaft_orders());
-    let speeds = match (&a.speeds, deck_speeds) {
+    let orders = given_orders.unwrap_or_else(|| model_orders(&model));
+    let modes = given_modes.or(model.analysis.modes).unwrap_or(12);
+    let speeds = match (given_speeds, deck_speeds) {
+        (Some(s), _) => s,
         (None, Some(d)) => {
             // The deck's speeds follow the same limits as --speeds.
             for &w in &d {
@@ -2552,7 +2606,10 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
             }
             d
         }
-        _ => speeds,
+        (None, None) => model
+            .analysis
+            .sweep(101)
+            .unwrap_or_else(|| spread(0.0, 10_000.0 * std::f64::consts::PI / 30.0, 101)),
     };
     let method = method.unwrap_or(if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
         analysis::Method::Sparse
@@ -2644,18 +2701,23 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
 fn critical(
     path: Option<&Path>,
     orders: Option<&str>,
-    max: &str,
+    max: Option<&str>,
     method: &str,
     modes: &str,
     json: bool,
 ) -> Result<String, Failure> {
-    // Checked before the model is read; without --orders, every shaft's own 1X once it is.
+    // Checked before the model is read; without --orders, the model's own orders once it is.
     let given_orders = orders.map(parse_orders).transpose()?;
-    let max = speed_arg("--max", max, Quantity::PositiveSpeed)?;
+    let given_max = max
+        .map(|m| speed_arg("--max", m, Quantity::PositiveSpeed))
+        .transpose()?;
     let method = parse_method_or_auto(method)?;
     let count = parse_positive("--modes", modes)?;
     let (model, system) = load(path)?;
-    let orders = given_orders.unwrap_or_else(|| model.shaft_orders());
+    let orders = given_orders.unwrap_or_else(|| model_orders(&model));
+    let max = given_max
+        .or(model.analysis.speed_range.map(|r| r[1]))
+        .unwrap_or(30_000.0 * std::f64::consts::PI / 30.0);
     let opts = analysis::CriticalOptions {
         max_speed: max,
         method,

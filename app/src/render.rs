@@ -51,8 +51,9 @@ pub struct Request {
     pub size: [u32; 2],
     /// GIF frames over one period.
     pub frames: Option<usize>,
-    /// Top speed of the sweep, rad/s.
-    pub max_speed: f64,
+    /// Top speed of the sweep, rad/s, when given (else the model's `analysis.speed_range`, else
+    /// the workbench's default).
+    pub max_speed: Option<f64>,
     /// The sweep's speeds (rad/s), when they are given (a Nastran deck's CAMPBLL list) rather
     /// than spread evenly up to `max_speed`.
     pub speeds: Option<Vec<f64>>,
@@ -94,7 +95,7 @@ impl Request {
             phase: 0.0,
             size: [1280, 720],
             frames: None,
-            max_speed: 10_000.0 * std::f64::consts::PI / 30.0,
+            max_speed: None,
             speeds: None,
             look: None,
         }
@@ -119,11 +120,9 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
         };
     } else if let Some(s) = &req.speeds {
         app.settings.speeds = s.clone();
-    } else {
+    } else if let Some(top) = req.max_speed {
         let n = app.settings.speeds.len().max(2);
-        app.settings.speeds = (0..n)
-            .map(|i| req.max_speed * i as f64 / (n - 1) as f64)
-            .collect();
+        app.settings.speeds = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
     }
     if let Some(s) = req.speed {
         app.mode_speed = s;

@@ -1960,3 +1960,148 @@ fn a_geared_shaft_brings_its_own_1x_order() {
         "{c}"
     );
 }
+
+/// A model's `[analysis]` section gives the commands their defaults: the Campbell speeds,
+/// tracked modes and orders, the critical speeds' top and orders, the unbalance sweep and
+/// operating range, a Nastran export's CAMPBLL speeds. Each equals the run with the same values
+/// given as flags, and a flag wins over the section.
+#[test]
+fn the_models_analysis_section_gives_the_commands_defaults() {
+    let path = shipped_variant("analysis", "friswell_5_9_5_unbalance", |t| {
+        t + "\n[analysis]\nspeed_range = [0.0, 200.0]\nspeed_count = 21\nmodes = 6\n\
+             orders = [1.0, 2.0]\noperating = [120.0, 150.0]\n"
+    });
+    let m = path.to_str().unwrap();
+    let c = json(&["campbell", m, "--json"]);
+    let speeds: Vec<f64> = c["speeds_rad_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(speeds.len(), 21);
+    assert_eq!((speeds[0], speeds[20]), (0.0, 200.0));
+    assert!((speeds[1] - 10.0).abs() < 1e-12);
+    let flagged = json(&[
+        "campbell",
+        m,
+        "--speeds",
+        "0:200rad/s:21",
+        "--modes",
+        "6",
+        "--orders",
+        "1,2",
+        "--json",
+    ]);
+    assert_eq!(c, flagged);
+    assert!(
+        c["critical_speeds"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x["order"] == 2.0),
+        "{}",
+        c["critical_speeds"]
+    );
+    // Flags win.
+    let own = json(&[
+        "campbell",
+        m,
+        "--speeds",
+        "0:100rad/s:11",
+        "--orders",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(own["speeds_rad_s"].as_array().unwrap().len(), 11);
+    assert!(
+        own["critical_speeds"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x["order"] == 1.0)
+    );
+
+    let crit = json(&["critical", m, "--json"]);
+    assert_eq!(
+        crit,
+        json(&[
+            "critical", m, "--max", "200rad/s", "--orders", "1,2", "--json"
+        ])
+    );
+    let list = crit["critical_speeds"].as_array().unwrap();
+    assert!(
+        list.iter()
+            .all(|x| x["speed_rad_s"].as_f64().unwrap() <= 200.0)
+    );
+    assert!(list.iter().any(|x| x["order"] == 2.0));
+
+    let u = json(&["unbalance", m, "--probe", "D1:x", "--json"]);
+    assert_eq!(
+        u,
+        json(&[
+            "unbalance",
+            m,
+            "--probe",
+            "D1:x",
+            "--speeds",
+            "0:200rad/s:401",
+            "--operating",
+            "120:150rad/s",
+            "--json"
+        ])
+    );
+    let peaks = u["peaks"].as_array().unwrap();
+    assert!(!peaks.is_empty());
+    assert!(
+        peaks.iter().all(|p| p["separation_margin_pct"].is_f64()),
+        "{peaks:?}"
+    );
+
+    // A Nastran export writes the section's sweep as its CAMPBLL speeds and notes the rest.
+    let deck = temp_dir("analysis-deck").join("f595.bdf");
+    let o = whirl(&["export", m, "--to", "nastran", deck.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("tracked modes, orders, operating range of the [analysis] section"),
+        "{}",
+        stdout(&o)
+    );
+    let back = json(&["campbell", deck.to_str().unwrap(), "--json"]);
+    let got: Vec<f64> = back["speeds_rad_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(got.len(), 21);
+    for (a, b) in got.iter().zip(&speeds) {
+        assert!((a - b).abs() < 1e-6 * b.max(1.0), "{a} vs {b}");
+    }
+
+    // The harmonic balance sweeps the section's range in 241 speeds, all above rest: a range
+    // from 0 starts one step above it. Zu & Ji's own section gives the paper's 60–300 rad/s.
+    let zj = shipped_variant("analysis-hb", "zu_ji_cubic", |t| {
+        t.replace("speed_range = [60.0, 300.0]", "speed_range = [0.0, 241.0]")
+    });
+    let hb = json(&["harmonic", zj.to_str().unwrap(), "--json"]);
+    let s = hb["speeds_rad_s"].as_array().unwrap();
+    assert_eq!(s.len(), 241);
+    assert!((s[0].as_f64().unwrap() - 1.0).abs() < 1e-12, "{}", s[0]);
+    assert!((s[240].as_f64().unwrap() - 241.0).abs() < 1e-12);
+    let paper = json(&["harmonic", "assets/models/zu_ji_cubic.toml", "--json"]);
+    let s = paper["speeds_rad_s"].as_array().unwrap();
+    assert_eq!((s[0].as_f64(), s[240].as_f64()), (Some(60.0), Some(300.0)));
+
+    // A bad section: exit 2 with the file, line and field.
+    let bad = shipped_variant("analysis-bad", "friswell_5_9_5_unbalance", |t| {
+        t + "\n[analysis]\nmodes = 0\n"
+    });
+    let o = whirl(&["campbell", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("analysis.modes: 0 must be 1 to 200"),
+        "{}",
+        stderr(&o)
+    );
+}

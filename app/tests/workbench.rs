@@ -1562,3 +1562,57 @@ fn each_geared_shaft_lists_its_own_1x_critical_speeds() {
         }
     }
 }
+
+/// The analysis settings live in the model file: opening Zu & Ji's model sweeps its
+/// `[analysis]` range (60–300 rad/s, the paper's) and shows its modes inside it; a change in the
+/// Analysis panel is an edit of that section (saved with the model, undone as one, which brings
+/// the file's settings back); a model without the section gets the defaults again.
+#[test]
+fn analysis_settings_are_kept_in_the_model_file() {
+    let mut app = WhirlApp::with_default_model(Arc::new(|| {}));
+    app.anim.playing = false;
+    let mut h = harness(app);
+    settle(&mut h);
+    let defaults = h.state().settings.clone();
+    h.state_mut().open(&shipped("zu_ji_cubic.toml"));
+    settle(&mut h);
+    let a = h.state();
+    let s = &a.settings.speeds;
+    assert_eq!((s[0], *s.last().unwrap()), (60.0, 300.0));
+    assert_eq!(s.len(), defaults.speeds.len());
+    assert!((60.0..=300.0).contains(&a.mode_speed), "{}", a.mode_speed);
+    let sweep = a.sweep.clone().expect("a sweep");
+    assert_eq!(sweep.settings.speeds, *s);
+    assert!(!a.dirty(), "opening is no edit");
+
+    // 3000 rpm typed as the top speed: the sweep runs 60 rad/s to 3000 rpm, the section says so.
+    h.get_by_label("top speed").set_value_accesskit(3000.0);
+    settle(&mut h);
+    let top = SpeedUnit::Rpm.to_rad_s(3000.0);
+    let a = h.state();
+    let got = a.doc.analysis.speed_range.expect("a range in the section");
+    assert_eq!(got[0], 60.0);
+    assert!((got[1] - top).abs() < 1e-9 * top, "{got:?}");
+    assert_eq!(a.doc.analysis.speed_count, Some(defaults.speeds.len()));
+    assert!(a.dirty());
+    let solved = a.sweep.as_ref().expect("a sweep").settings.speeds.clone();
+    assert!((solved.last().unwrap() - top).abs() < 1e-9 * top);
+    // Saved with the model, and read back the same.
+    let dir = std::env::temp_dir().join(format!("whirl-analysis-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("zuji.toml");
+    h.state_mut().save_to(&file).expect("saved");
+    let (back, _) = whirl_solver::model::load_file(&file).unwrap();
+    assert_eq!(back.analysis, h.state().doc.analysis);
+    // Undo: the file's range again, in the settings too.
+    h.state_mut().undo();
+    settle(&mut h);
+    let a = h.state();
+    assert_eq!(a.doc.analysis.speed_range, Some([60.0, 300.0]));
+    assert_eq!(*a.settings.speeds.last().unwrap(), 300.0);
+    // A model without the section: the defaults.
+    h.state_mut().open(&shipped("friswell_5_9_1.toml"));
+    settle(&mut h);
+    assert_eq!(h.state().settings.speeds, defaults.speeds);
+    assert_eq!(h.state().settings.modes, defaults.modes);
+}

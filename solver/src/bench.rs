@@ -107,6 +107,7 @@ pub fn compressor() -> Document {
         rubs: Vec::new(),
         squeeze_films: Vec::new(),
         cracks: Vec::new(),
+        analysis: Default::default(),
     }
 }
 

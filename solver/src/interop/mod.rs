@@ -108,6 +108,43 @@ impl Report {
     }
 }
 
+/// Reports the `[analysis]` settings of `doc` that the `target` file does not keep (a Nastran
+/// deck keeps the speed range, as its CAMPBLL speeds: `keeps_speeds`). They shape what is
+/// computed, not the model, so they are notes.
+pub(crate) fn report_analysis(
+    doc: &Document,
+    target: &str,
+    keeps_speeds: bool,
+    report: &mut Report,
+) {
+    let a = &doc.analysis;
+    let mut left: Vec<&str> = Vec::new();
+    if !keeps_speeds && (a.speed_range.is_some() || a.speed_count.is_some()) {
+        left.push("speed range");
+    }
+    for (set, name) in [
+        (a.modes.is_some(), "tracked modes"),
+        (a.orders.is_some(), "orders"),
+        (a.operating.is_some(), "operating range"),
+    ] {
+        if set {
+            left.push(name);
+        }
+    }
+    if !left.is_empty() {
+        report.push(
+            Severity::Note,
+            "",
+            None,
+            "analysis".to_owned(),
+            format!(
+                "the {} of the [analysis] section are not written to the {target} file",
+                left.join(", ")
+            ),
+        );
+    }
+}
+
 /// Reports the nonlinear elements of `doc`, which neither export format carries (cubic and
 /// tabulated bearing springs, rubs, squeeze-film dampers, cracks): each one is left out of the
 /// written file, and its linear part, where it has one, is written.

@@ -16,8 +16,8 @@ use crate::model::{Document, FeModel, Material};
 /// Options of [`export_nastran`].
 #[derive(Debug, Clone, Default)]
 pub struct NastranExportOptions {
-    /// Reference speeds of the Campbell diagram (`CAMPBLL`), rpm; default 0–10 000 rpm in
-    /// 1 000 rpm steps.
+    /// Reference speeds of the Campbell diagram (`CAMPBLL`), rpm; default the model's
+    /// `[analysis]` sweep, else 0–10 000 rpm in 1 000 rpm steps.
     pub speeds_rpm: Option<Vec<f64>>,
 }
 
@@ -62,6 +62,7 @@ pub fn export_nastran(
         .map_err(|e| ExportError(format!("the model is not valid: {e}")))?;
     let mut report = Report::default();
     super::report_nonlinear(doc, "Nastran", &mut report);
+    super::report_analysis(doc, "Nastran", true, &mut report);
     let mut note = |sev: Severity, item: &str, msg: &str| report.push(sev, "", None, item, msg);
     let grid = |n: usize| F::I(n as i64 + 1);
     let title: String = doc
@@ -486,9 +487,17 @@ pub fn export_nastran(
         );
     }
     // Rotors and their speeds.
+    // Given speeds, else the model's own sweep (`[analysis]`, 11 speeds unless it gives its
+    // count), else 0–10 000 rpm.
+    let rpm = std::f64::consts::PI / 30.0;
     let speeds: Vec<f64> = opts
         .speeds_rpm
         .clone()
+        .or_else(|| {
+            doc.analysis
+                .sweep(11)
+                .map(|s| s.iter().map(|w| w / rpm).collect())
+        })
         .unwrap_or_else(|| (0..=10).map(|k| 1000.0 * k as f64).collect());
     let reference = model
         .rotors

@@ -774,6 +774,7 @@ pub fn export_ross(doc: &Document) -> Result<(String, Report), ExportError> {
         .map_err(|e| ExportError(format!("the model is not valid: {e}")))?;
     let mut report = Report::default();
     super::report_nonlinear(doc, "ROSS", &mut report);
+    super::report_analysis(doc, "ROSS", false, &mut report);
     let mut note = |sev: Severity, item: &str, msg: String| report.push(sev, "", None, item, msg);
     if model.rotors.len() != 1 {
         return Err(ExportError(format!(

@@ -327,6 +327,8 @@ pub struct FeModel {
     pub squeeze_films: Vec<SqueezeFilm>,
     /// Breathing cracks (time-varying).
     pub cracks: Vec<Crack>,
+    /// The file's analysis settings, checked.
+    pub analysis: crate::model::document::AnalysisSpec,
 }
 
 /// A radial-clearance contact with Coulomb friction.
@@ -417,6 +419,69 @@ fn err(path: FieldPath, msg: impl Into<String>) -> ModelError {
 /// units (a "rigid" bearing is 1e12–1e15 N/m), it keeps products and norms of the assembled
 /// matrices clear of overflow, which would otherwise give silently wrong modes.
 pub const MAX_MAGNITUDE: f64 = 1e30;
+
+/// The `[analysis]` section's rules: speed ranges from below to above within 0–1e7 rad/s,
+/// counts within their limits, orders as the commands take them.
+fn check_analysis(
+    p: &FieldPath,
+    a: &crate::model::document::AnalysisSpec,
+) -> Result<(), ModelError> {
+    use crate::model::document::AnalysisSpec as A;
+    // `rest`: whether the range may start at 0 (a sweep may; an operating range may not).
+    let range = |key: &str, r: Option<[f64; 2]>, rest: bool| -> Result<(), ModelError> {
+        let Some([lo, hi]) = r else { return Ok(()) };
+        let from_ok = if rest { 0.0 <= lo } else { 0.0 < lo };
+        if !(lo.is_finite() && hi.is_finite() && from_ok && lo < hi && hi <= A::MAX_SPEED) {
+            return Err(err(
+                p.key(key),
+                format!(
+                    "[{lo}, {hi}] must be [from, to] in rad/s with 0 {} from < to ≤ {:e}",
+                    if rest { "≤" } else { "<" },
+                    A::MAX_SPEED
+                ),
+            ));
+        }
+        Ok(())
+    };
+    range("speed_range", a.speed_range, true)?;
+    range("operating", a.operating, false)?;
+    if let Some(n) = a.speed_count
+        && !(2..=A::MAX_SPEEDS).contains(&n)
+    {
+        return Err(err(
+            p.key("speed_count"),
+            format!("{n} must be 2 to {}", A::MAX_SPEEDS),
+        ));
+    }
+    if let Some(n) = a.modes
+        && !(1..=A::MAX_MODES).contains(&n)
+    {
+        return Err(err(
+            p.key("modes"),
+            format!("{n} must be 1 to {}", A::MAX_MODES),
+        ));
+    }
+    if let Some(orders) = &a.orders {
+        if orders.is_empty() {
+            return Err(err(
+                p.key("orders"),
+                "give at least one order, e.g. [1.0, 2.0]",
+            ));
+        }
+        for (i, &o) in orders.iter().enumerate() {
+            if !(o.is_finite() && o > 0.0 && o <= crate::analysis::MAX_ORDER) {
+                return Err(err(
+                    p.item("orders", i),
+                    format!(
+                        "{o} must be above 0 and at most {}",
+                        crate::analysis::MAX_ORDER
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
 
 fn finite(path: &FieldPath, v: f64) -> Result<f64, ModelError> {
     if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
@@ -579,6 +644,7 @@ impl Builder {
     fn build(mut self, doc: &Document) -> Result<FeModel, ModelError> {
         let root = FieldPath::root();
         check_element_count(doc)?;
+        check_analysis(&root.key("analysis"), &doc.analysis)?;
 
         for (i, n) in doc.nodes.iter().enumerate() {
             let p = root.item("nodes", i);
@@ -617,6 +683,7 @@ impl Builder {
             rubs: Vec::new(),
             squeeze_films: Vec::new(),
             cracks: Vec::new(),
+            analysis: doc.analysis.clone(),
         };
 
         if doc.rotors.is_empty() {

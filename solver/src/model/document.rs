@@ -53,6 +53,59 @@ pub struct Document {
     /// balance only.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cracks: Vec<CrackSpec>,
+    /// Analysis settings kept with the model: what the workbench and the commands sweep when
+    /// not told otherwise.
+    #[serde(default, skip_serializing_if = "AnalysisSpec::is_empty")]
+    pub analysis: AnalysisSpec,
+}
+
+/// The `[analysis]` section: the speed range, sweep size, tracked modes, excitation orders and
+/// operating range the model is studied with (every field optional; commands' flags win).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    /// Speeds swept [from, to], rad/s: the Campbell diagram's, the critical speeds' top, the
+    /// unbalance and harmonic-balance sweeps'.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_range: Option<[f64; 2]>,
+    /// Reference speeds of the Campbell sweep (2 to 2001).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_count: Option<usize>,
+    /// Curves tracked on the Campbell diagram (1 to 200).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes: Option<usize>,
+    /// Excitation orders of the order lines and critical speeds (each above 0, at most 1000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orders: Option<Vec<f64>>,
+    /// Operating speed range [from, to], rad/s, for separation margins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operating: Option<[f64; 2]>,
+}
+
+impl AnalysisSpec {
+    /// The most reference speeds a saved sweep may ask for.
+    pub const MAX_SPEEDS: usize = 2001;
+    /// The most curves a saved sweep may track.
+    pub const MAX_MODES: usize = 200;
+    /// The highest speed, rad/s, a range may reach.
+    pub const MAX_SPEED: f64 = 1e7;
+
+    /// Whether no setting is given (the section is then left out of a saved file).
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The Campbell sweep's reference speeds, evenly spaced over the range (`count` of them
+    /// unless the section gives its own count); None without a range.
+    pub fn sweep(&self, count: usize) -> Option<Vec<f64>> {
+        let [a, b] = self.speed_range?;
+        let n = self.speed_count.unwrap_or(count).max(2);
+        Some(
+            (0..n)
+                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                .collect(),
+        )
+    }
 }
 
 fn default_gravity() -> [f64; 3] {
