@@ -399,3 +399,49 @@ fn a_repeated_pair_of_an_isotropic_rotor_is_one_forward_and_one_backward_circle(
         }
     }
 }
+
+/// Friswell 5.9.1 on 10 kN/m bearings at 534.0707511 rad/s: the real QZ returned eleven of its
+/// 2×2 blocks as two unrelated imaginary values, and the dense solver, reading each block as a
+/// mode and its conjugate, listed 31 of the 42 modes (a Campbell curve failed there). Every
+/// mode is there now, each with a small residual, as many as 1 mrad/s lower, and the sparse
+/// solver's 24 lowest are among them to 1e-9.
+#[test]
+fn the_dense_solver_keeps_every_mode_where_the_real_qz_pairs_fail() {
+    use whirl_solver::analysis::{Method, ModeOptions, modes};
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    for b in &mut doc.bearings {
+        b.kxx = whirl_solver::model::document::Coef::Constant(1e4);
+        b.kyy = whirl_solver::model::document::Coef::Constant(1e4);
+    }
+    let (model, system) = from_doc(&doc);
+    let at = 534.070_751_110_264_8;
+    let here = modes_at(&model, &system, at);
+    let near = modes_at(&model, &system, at - 1e-3);
+    assert_eq!(here.modes.len(), near.modes.len());
+    assert!(here.modes.len() >= 42, "{}", here.modes.len());
+    for m in &here.modes {
+        assert!(
+            m.residual < 1e-9,
+            "{} rad/s: residual {:.1e}",
+            m.wd,
+            m.residual
+        );
+    }
+    let opts = ModeOptions {
+        count: Some(24),
+        method: Method::Sparse,
+        ..Default::default()
+    };
+    let sparse = modes(&model, &system, at, &opts).unwrap();
+    assert_eq!(sparse.modes.len(), 24);
+    for s in &sparse.modes {
+        let d = nearest_mode(here.modes.iter(), s.lambda);
+        let err = (s.lambda - d.lambda).norm() / d.lambda.norm();
+        assert!(
+            err < 1e-9,
+            "sparse {} vs dense {} ({err:.1e})",
+            s.lambda,
+            d.lambda
+        );
+    }
+}

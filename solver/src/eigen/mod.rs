@@ -338,6 +338,29 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
     )
     .map_err(|_| EigenError::NoConvergence)?;
 
+    // A complex eigenvalue of a real pencil comes with its conjugate, which the real QZ stores
+    // next to it. On some pencils faer's 2×2 blocks come back as two unrelated imaginary
+    // values (Friswell 5.9.1 on 10 kN/m bearings at 534.07 rad/s: 11 of 42 modes were lost,
+    // each block read as one mode and its conjugate); the complex QZ then solves the pencil.
+    let lam = |j: usize| c64::new(s_re[j], s_im[j]) / beta[j];
+    let mut paired = true;
+    let mut j = 0;
+    while j < n2 {
+        if s_im[j] != 0.0 {
+            let finite = beta[j] != 0.0 && (j + 1 >= n2 || beta[j + 1] != 0.0);
+            if j + 1 >= n2 || (finite && (lam(j + 1) - lam(j).conj()).norm() > 1e-8 * lam(j).norm())
+            {
+                paired = false;
+                break;
+            }
+            j += 2;
+        } else {
+            j += 1;
+        }
+    }
+    if !paired {
+        return dense_eigenpairs_complex(p);
+    }
     let mut pairs = Vec::new();
     let mut j = 0;
     while j < n2 {
@@ -369,6 +392,52 @@ pub fn dense_eigenpairs(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
             });
         }
         j += if complex { 2 } else { 1 };
+    }
+    repair_right_vectors(p, &mut pairs);
+    biorthonormalise(p, &mut pairs);
+    Ok(pairs)
+}
+
+/// [`dense_eigenpairs`] by the complex QZ of the pencil and of its transpose (whose right
+/// vectors at λ̄ are the left vectors at λ), for where the real QZ's pairs do not hold.
+fn dense_eigenpairs_complex(p: &Pencil) -> Result<Vec<StatePair>, EigenError> {
+    let n2 = p.a.nrows();
+    let a = Mat::<c64>::from_fn(n2, n2, |i, j| c64::new(p.a[(i, j)], 0.0));
+    let b = Mat::<c64>::from_fn(n2, n2, |i, j| c64::new(p.b[(i, j)], 0.0));
+    let (alpha, beta, ur) = dense_complex_gevd(a.clone(), b.clone())?;
+    let (alpha_t, beta_t, ul) =
+        dense_complex_gevd(a.transpose().to_owned(), b.transpose().to_owned())?;
+    let finite = |al: c64, be: c64| be.norm() > 1e-13 * al.norm() && be.norm() != 0.0;
+    let mut left_free: Vec<(c64, usize)> = (0..n2)
+        .filter(|&e| finite(alpha_t[e], beta_t[e]))
+        .map(|e| (alpha_t[e] / beta_t[e], e))
+        .collect();
+    let col = |u: &Mat<c64>, e: usize| -> Vec<c64> { (0..n2).map(|i| u[(i, e)]).collect() };
+    let mut pairs = Vec::new();
+    for e in 0..n2 {
+        if !finite(alpha[e], beta[e]) {
+            continue;
+        }
+        let l = alpha[e] / beta[e];
+        // One of each conjugate pair (a real eigenvalue has a rounding-size imaginary part).
+        if l.im < -1e-10 * l.norm() {
+            continue;
+        }
+        let want = l.conj();
+        let Some(k) = (0..left_free.len()).min_by(|&x, &y| {
+            (left_free[x].0 - want)
+                .norm()
+                .total_cmp(&(left_free[y].0 - want).norm())
+        }) else {
+            continue;
+        };
+        let (_, el) = left_free.swap_remove(k);
+        let lam = if l.im < 0.0 { c64::new(l.re, 0.0) } else { l };
+        pairs.push(StatePair {
+            lambda: lam * p.scale,
+            right: col(&ur, e),
+            left: col(&ul, el),
+        });
     }
     repair_right_vectors(p, &mut pairs);
     biorthonormalise(p, &mut pairs);
