@@ -79,6 +79,54 @@ fn internal_damping_onset_and_only_forward_goes_unstable() {
     }
 }
 
+/// The internally damped Jeffcott rotor's roots in closed form: in r = x + iy its motion is
+/// m r̈ + (c_e + c_i) ṙ + (k ∓ iΩc_i) r = 0 for forward and backward whirl, four roots in all;
+/// the sparse solver (which failed with a zero pivot at 10 000 and 17 000 rpm, its inverse
+/// iteration for the left vectors factorising Q(λ) at the eigenvalue itself) and the dense
+/// one give the two with Im λ > 0 to 1e-9 at speeds below and far above the onset.
+#[test]
+fn internal_damping_roots_equal_the_closed_form_for_both_solvers() {
+    use whirl_solver::analysis::{Method, ModeOptions, modes};
+    use whirl_solver::c64;
+    let (_, model, system) = load("jeffcott_internal_damping");
+    let (m, ce, ci, k) = (10.0, 200.0, 400.0, 1e6);
+    for rpm in [3000.0, 9999.0, 10_000.0, 17_000.0] {
+        let omega = rpm * PI / 30.0;
+        let mut exact: Vec<c64> = Vec::new();
+        for sign in [-1.0, 1.0] {
+            // m s² + (c_e + c_i) s + (k + sign·iΩc_i) = 0.
+            let b = c64::new((ce + ci) / m, 0.0);
+            let c = c64::new(k / m, sign * omega * ci / m);
+            let d = (b * b - c * 4.0).sqrt();
+            for s in [(-b + d) * 0.5, (-b - d) * 0.5] {
+                // x and y are real: the root and its conjugate are both eigenvalues.
+                exact.push(if s.im < 0.0 { s.conj() } else { s });
+            }
+        }
+        for method in [Method::Dense, Method::Sparse] {
+            let opts = ModeOptions {
+                count: Some(2),
+                method,
+                ..Default::default()
+            };
+            let got = modes(&model, &system, omega, &opts)
+                .unwrap_or_else(|e| panic!("{method:?} at {rpm} rpm: {e}"));
+            assert_eq!(got.modes.len(), 2);
+            for md in &got.modes {
+                let err = exact
+                    .iter()
+                    .map(|e| (md.lambda - e).norm() / e.norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    err < 1e-9,
+                    "{method:?} at {rpm} rpm: {} vs {exact:?} ({err:.1e})",
+                    md.lambda
+                );
+            }
+        }
+    }
+}
+
 /// A 10 kg disk (Ip = 0.2, Id = 0.1 kg·m²) on a 0.3 m, nearly massless cantilever shaft
 /// spinning at `ratio` times the reference speed.
 fn overhung_disk(ratio: f64) -> String {

@@ -1929,7 +1929,15 @@ fn left_vectors(
         while end < lambdas.len() && (lambdas[end] - lam).norm() <= 1e-8 * lam.norm() {
             end += 1;
         }
-        let f = pattern.factor_any(&[(k, one * ks), (c, lam * cs), (m, lam * lam)])?;
+        // Q(λ̂) at the eigenvalue itself is singular but for rounding, which on a small
+        // pencil can leave an exactly zero pivot (the Jeffcott rotor with internal damping at
+        // 10 000 rpm): the shift then moves off it by a hair, which two steps still resolve.
+        let factor = |mu: c64| pattern.factor_any(&[(k, one * ks), (c, mu * cs), (m, mu * mu)]);
+        let f = [0.0, 1e-10, 1e-7]
+            .into_iter()
+            .map(|d| factor(lam + c64::new(d, d) * lam.norm().max(1.0)))
+            .find_map(Result::ok)
+            .ok_or(EigenError::Singular)?;
         // Block inverse iteration: the columns are kept orthonormal, so that a cluster's
         // vectors span its whole left space instead of all leaning towards the direction
         // whose eigenvalue happens to lie nearest λ̂.
