@@ -1977,7 +1977,12 @@ pub fn campbell_json(
         .iter()
         .map(|o| json!({"curve": o.curve, "speed_rad_s": o.speed}))
         .collect();
-    let mut v = json!({"speeds_rad_s": c.speeds, "curves": curves, "events": events, "critical_speeds": crit, "instability_onsets": ons});
+    // Curves unstable where they start: no onset in the range, but unstable all the same.
+    let from_start: Vec<Value> = analysis::unstable_from_start(c)
+        .iter()
+        .map(|o| json!({"curve": o.curve, "speed_rad_s": o.speed}))
+        .collect();
+    let mut v = json!({"speeds_rad_s": c.speeds, "curves": curves, "events": events, "critical_speeds": crit, "instability_onsets": ons, "unstable_from_start": from_start});
     if nc2o {
         v["nc2o"] = json!(c.nc2o.iter().map(|s| s.matrix.clone()).collect::<Vec<_>>());
     }
@@ -2686,6 +2691,17 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
             o.curve,
             rpm(o.speed),
             o.speed
+        );
+    }
+    for o in analysis::unstable_from_start(&c) {
+        let first = &c.curves[o.curve].points[0];
+        out += &format!(
+            "unstable from the start: curve {} ({}) is unstable where it starts, at {:.2} rpm = {:.3} rad/s (zeta {:.5}); its onset lies below\n",
+            o.curve,
+            first.whirl,
+            rpm(o.speed),
+            o.speed,
+            first.zeta
         );
     }
     let count = |k: analysis::EventKind| c.events.iter().filter(|e| e.kind == k).count();

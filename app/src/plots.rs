@@ -979,6 +979,28 @@ pub fn stability(
         &ink,
         &labels.taken,
     ));
+    // Curves unstable at their first point: no onset in the range; said at that point.
+    for o in whirl_solver::analysis::unstable_from_start(c) {
+        let Some(first) = c.curves.get(o.curve).and_then(|cv| cv.points.first()) else {
+            continue;
+        };
+        if !first.log_dec.is_finite() {
+            continue;
+        }
+        let pt = at(first);
+        let text = p.layout_no_wrap(
+            format!(
+                "unstable from {:.0} {}",
+                unit.from_rad_s(o.speed),
+                unit_label(unit)
+            ),
+            FontId::proportional(11.0),
+            Color32::from_rgb(170, 20, 20),
+        );
+        if let Some((r, _)) = labels.place_near(pt, text.size(), 3) {
+            p.galley(r.min, text, Color32::from_rgb(170, 20, 20));
+        }
+    }
     for &(pt, speed) in &onsets {
         onset_marker(&p, pt);
         let text = p.layout_no_wrap(

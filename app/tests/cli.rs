@@ -2105,3 +2105,42 @@ fn the_models_analysis_section_gives_the_commands_defaults() {
         stderr(&o)
     );
 }
+
+/// A curve unstable at the sweep's first speed has no onset in the range, yet the rotor is
+/// unstable there: the Jeffcott rotor with internal damping goes unstable at
+/// ω_n(1 + c_e/c_i) = 474.3 rad/s, so a sweep from 5000 rpm (523.6 rad/s) starts with its
+/// forward curve unstable. JSON lists it under `unstable_from_start`, the text says so; a sweep
+/// from rest gives the onset instead.
+#[test]
+fn a_curve_unstable_from_the_first_speed_is_reported() {
+    let m = "assets/models/jeffcott_internal_damping.toml";
+    let onset = (1e6f64 / 10.0).sqrt() * (1.0 + 200.0 / 400.0);
+    let v = json(&["campbell", m, "--speeds", "5000:8000rpm:31", "--json"]);
+    assert_eq!(v["instability_onsets"].as_array().unwrap().len(), 0);
+    let from = v["unstable_from_start"].as_array().unwrap();
+    assert_eq!(from.len(), 1, "{from:?}");
+    let first = 5000.0 * std::f64::consts::PI / 30.0;
+    assert!(first > onset);
+    assert!((from[0]["speed_rad_s"].as_f64().unwrap() - first).abs() < 1e-9);
+    let id = from[0]["curve"].as_u64().unwrap() as usize;
+    let curve = v["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"].as_u64() == Some(id as u64))
+        .expect("the curve");
+    assert_eq!(curve["points"][0]["whirl"], "FW");
+    assert!(curve["points"][0]["zeta"].as_f64().unwrap() < 0.0);
+    let text = stdout(&whirl(&["campbell", m, "--speeds", "5000:8000rpm:31"]));
+    assert!(
+        text.contains(&format!("unstable from the start: curve {id} (FW)")),
+        "{text}"
+    );
+    // From rest: the onset, and nothing unstable at the start.
+    let v = json(&["campbell", m, "--speeds", "0:8000rpm:81", "--json"]);
+    assert_eq!(v["unstable_from_start"].as_array().unwrap().len(), 0);
+    let ons = v["instability_onsets"].as_array().unwrap();
+    assert_eq!(ons.len(), 1);
+    let got = ons[0]["speed_rad_s"].as_f64().unwrap();
+    assert!((got - onset).abs() < 5e-3 * onset, "{got} vs {onset}");
+}

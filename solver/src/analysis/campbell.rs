@@ -1678,6 +1678,26 @@ pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
     out
 }
 
+/// The curves already unstable at their first point (the sweep's first speed, or where the
+/// curve enters the window): no onset lies in the range for them, yet the machine is unstable
+/// there. Each as an [`Onset`] at that first speed, lowest first.
+pub fn unstable_from_start(c: &Campbell) -> Vec<Onset> {
+    const MARGINAL: f64 = 1e-9;
+    let mut out: Vec<Onset> = c
+        .curves
+        .iter()
+        .filter_map(|cv| {
+            let p = cv.points.first()?;
+            (p.zeta < -MARGINAL).then_some(Onset {
+                curve: cv.id,
+                speed: p.speed,
+            })
+        })
+        .collect();
+    out.sort_by(|a, b| a.speed.total_cmp(&b.speed).then(a.curve.cmp(&b.curve)));
+    out
+}
+
 /// The speed ranges (rad/s, ascending, merged) where some tracked curve has negative damping:
 /// each from the speed where its σ crosses zero (interpolated between the steps, as
 /// [`instability_onsets`]) to where it crosses back, or to the last speed. A steady forced

@@ -13,7 +13,7 @@ pub mod transient;
 pub use campbell::{
     Campbell, CampbellError, CampbellOptions, Curve, CurvePoint, Event, EventKind, Nc2oStep, Onset,
     OrderCrossing, SweepControl, campbell, instability_onsets, nc2o_matrix, order_crossings,
-    unstable_ranges,
+    unstable_from_start, unstable_ranges,
 };
 pub use critical::{
     AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, MAX_ORDER, UcsMap,
