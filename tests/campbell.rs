@@ -779,3 +779,48 @@ fn split_sweeps_give_the_one_thread_curves_and_progress() {
         }
     }
 }
+
+/// On a coarse sweep the crossings are still the synchronous critical speeds to 0.1 %: Friswell
+/// 5.9.1 on soft 10 kN/m bearings, 51 speeds to 30 000 rpm (63 rad/s a step), where the
+/// straight line between two steps put the first backward and forward crossings 0.14 % and
+/// 0.13 % off (31.86 against 31.82 rad/s). Each crossing is found on the cubic through the
+/// points around it.
+#[test]
+fn coarse_sweep_crossings_are_the_critical_speeds() {
+    use whirl_solver::model::document::Coef;
+    let (mut doc, _, _) = load("friswell_5_9_1");
+    for b in &mut doc.bearings {
+        b.kxx = Coef::Constant(1e4);
+        b.kyy = Coef::Constant(1e4);
+    }
+    let (model, system) = from_doc(&doc);
+    let top = 30_000.0 * RPM;
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(30_000.0, 51),
+        &CampbellOptions {
+            modes: 20,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let crit = analysis::critical_speeds(&model, &system, &[1.0], top).unwrap();
+    let mut compared = 0;
+    for x in analysis::order_crossings(&c, &[1.0]) {
+        if !x.whirl.is_lateral() || x.speed > 0.99 * top {
+            continue;
+        }
+        let near = crit
+            .iter()
+            .map(|cs| rel(cs.speed, x.speed))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            near < 1e-3,
+            "crossing {:.4} rad/s: {near:.2e} from a root",
+            x.speed
+        );
+        compared += 1;
+    }
+    assert!(compared >= 6, "{compared}");
+}

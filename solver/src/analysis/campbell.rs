@@ -1658,17 +1658,27 @@ pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
     const MARGINAL: f64 = 1e-9;
     let mut out = Vec::new();
     for curve in &c.curves {
-        let mut last_stable: Option<&CurvePoint> = None;
-        for q in &curve.points {
+        let pts = &curve.points;
+        let mut last_stable: Option<usize> = None;
+        for (k, q) in pts.iter().enumerate() {
             if q.zeta > MARGINAL {
-                last_stable = Some(q);
+                last_stable = Some(k);
             } else if q.zeta < -MARGINAL
-                && let Some(p) = last_stable
+                && let Some(j) = last_stable
             {
-                let t = -p.sigma / (q.sigma - p.sigma);
+                let p = &pts[j];
+                let speed = if j + 1 == k {
+                    // Neighbours: the zero of σ on the cubic through the points around them.
+                    let x: Vec<f64> = pts.iter().map(|p| p.speed).collect();
+                    let g: Vec<f64> = pts.iter().map(|p| p.sigma).collect();
+                    bracketed_zero(&x, &g, j)
+                } else {
+                    let t = -p.sigma / (q.sigma - p.sigma);
+                    p.speed + t * (q.speed - p.speed)
+                };
                 out.push(Onset {
                     curve: curve.id,
-                    speed: p.speed + t * (q.speed - p.speed),
+                    speed,
                 });
                 break;
             }
@@ -1744,6 +1754,55 @@ pub fn unstable_ranges(c: &Campbell) -> Vec<(f64, f64)> {
     merged
 }
 
+/// The zero of g between samples `i` and `i + 1` (where it changes sign) on the cubic through
+/// the samples i − 1 ..= i + 2 that exist, rather than on the straight line through the two:
+/// the crossing of a curve, or the onset of instability, to O(h⁴) instead of O(h²) in the step
+/// h. (A 51-speed sweep to 30 000 rpm put the first crossings of a soft rotor 0.14 % off the
+/// synchronous critical speeds.) Samples closer together than round-off fall back to the line.
+fn bracketed_zero(x: &[f64], g: &[f64], i: usize) -> f64 {
+    let (a0, b0) = (x[i], x[i + 1]);
+    let line = a0 + g[i] / (g[i] - g[i + 1]) * (b0 - a0);
+    if g[i] == 0.0 {
+        return a0;
+    }
+    let idx: Vec<usize> = (i.saturating_sub(1)..=(i + 2).min(x.len() - 1)).collect();
+    let span = (x[idx[idx.len() - 1]] - x[idx[0]]).abs();
+    let distinct = idx.iter().enumerate().all(|(k, &u)| {
+        idx[k + 1..]
+            .iter()
+            .all(|&v| (x[u] - x[v]).abs() > 1e-9 * span)
+    });
+    if !distinct || !line.is_finite() {
+        return line;
+    }
+    let poly = |t: f64| -> f64 {
+        idx.iter()
+            .map(|&u| {
+                let w: f64 = idx
+                    .iter()
+                    .filter(|&&v| v != u)
+                    .map(|&v| (t - x[v]) / (x[u] - x[v]))
+                    .product();
+                g[u] * w
+            })
+            .sum()
+    };
+    let (mut a, mut b, mut fa) = (a0, b0, g[i]);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        let fm = poly(m);
+        if fm == 0.0 || (b - a).abs() <= 1e-15 * a.abs().max(b.abs()).max(1.0) {
+            return m;
+        }
+        if (fm > 0.0) == (fa > 0.0) {
+            (a, fa) = (m, fm);
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
 /// Where a tracked curve meets an excitation order line ω = n·Ω.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OrderCrossing {
@@ -1763,14 +1822,16 @@ pub fn order_crossings(c: &Campbell, orders: &[f64]) -> Vec<OrderCrossing> {
     let mut out = Vec::new();
     for &n in orders {
         for curve in &c.curves {
-            for w in curve.points.windows(2) {
-                let (p, q) = (&w[0], &w[1]);
-                let (fp, fq) = (p.wd - n * p.speed, q.wd - n * q.speed);
-                if fp > 0.0 && fq <= 0.0 {
-                    let t = fp / (fp - fq);
+            let x: Vec<f64> = curve.points.iter().map(|p| p.speed).collect();
+            let g: Vec<f64> = curve.points.iter().map(|p| p.wd - n * p.speed).collect();
+            for i in 0..g.len().saturating_sub(1) {
+                if g[i] > 0.0 && g[i + 1] <= 0.0 {
+                    let (p, q) = (&curve.points[i], &curve.points[i + 1]);
+                    let speed = bracketed_zero(&x, &g, i);
+                    let t = (speed - p.speed) / (q.speed - p.speed);
                     out.push(OrderCrossing {
                         order: n,
-                        speed: p.speed + t * (q.speed - p.speed),
+                        speed,
                         curve: curve.id,
                         whirl: if t < 0.5 { p.whirl } else { q.whirl },
                     });
