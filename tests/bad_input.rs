@@ -371,6 +371,21 @@ fn analysis_settings_are_checked() {
         "analysis.operating: [0, 100] must be [from, to] in rad/s with 0 < from < to",
     );
     expect(&with("top = 3.0"), 21, "unknown field `top`");
+    expect(
+        &with("speed_range = [0.0, 500.0, 1000.0]"),
+        21,
+        "expected [from, to], two numbers in rad/s, not 3 of them",
+    );
+    expect(
+        &with("speed_range = [0.0, 500.0]\noperating = [600.0, 700.0]"),
+        22,
+        "analysis.operating: [600, 700] lies outside the speed_range [0, 500]",
+    );
+    expect(
+        &with("speed_range = [100.0, 100.00000000000003]"),
+        21,
+        "is too narrow to sweep",
+    );
     expect(&with("speed_range = 100.0"), 21, "invalid type");
 
     let text = with(

@@ -81,6 +81,8 @@ pub enum View {
     History,
     /// Harmonic-balance sweeps up and down.
     Harmonic,
+    /// The undamped critical speed map.
+    Ucs,
     /// The whole window.
     App,
 }
@@ -101,6 +103,7 @@ impl View {
             "waterfall" => View::Waterfall,
             "history" => View::History,
             "harmonic" => View::Harmonic,
+            "ucs" => View::Ucs,
             "app" => View::App,
             _ => return None,
         })
@@ -729,12 +732,20 @@ impl WhirlApp {
     fn settings_to_doc(&mut self) {
         let s = &self.settings;
         let a = &mut self.doc.analysis;
-        if let (Some(&lo), Some(&hi)) = (s.speeds.first(), s.speeds.last()) {
-            a.speed_range = Some([lo, hi]);
-            a.speed_count = Some(s.speeds.len());
-        }
+        let (lo, hi) = (
+            s.speeds.first().copied().unwrap_or(0.0),
+            s.speeds.last().copied().unwrap_or(0.0),
+        );
+        a.speed_range = Some([lo, hi]);
+        a.speed_count = Some(s.speeds.len());
         a.modes = Some(s.modes);
-        a.operating = self.operating.map(|(lo, hi)| [lo, hi]);
+        // The operating range stays inside the sweep (the file's rule): a top speed moved below
+        // it cuts it, or takes it away when nothing of it is left.
+        self.operating = self
+            .operating
+            .map(|(x, y)| (x.max(lo), y.min(hi)))
+            .filter(|&(x, y)| x > 0.0 && x < y);
+        a.operating = self.operating.map(|(x, y)| [x, y]);
     }
 
     /// Takes an opened model as the document, solves it and shows its import report.
@@ -1610,6 +1621,7 @@ impl WhirlApp {
                         ("Run-up waterfall", View::Waterfall),
                         ("Run-up history", View::History),
                         ("Harmonic balance", View::Harmonic),
+                        ("Undamped critical speed map", View::Ucs),
                     ] {
                         if ui.button(name).clicked() {
                             self.dialog_view_png(v);
@@ -1686,6 +1698,7 @@ impl WhirlApp {
                 (View::Waterfall, "Waterfall"),
                 (View::History, "Run-up"),
                 (View::Harmonic, "HB"),
+                (View::Ucs, "UCS"),
             ] {
                 ui.selectable_value(&mut self.right_tab, v, name);
             }
@@ -1693,7 +1706,9 @@ impl WhirlApp {
         match self.right_tab {
             View::Nc2o => self.view_nc2o(ui),
             v @ (View::Bode | View::Polar | View::Orbit | View::Shape) => self.view_response(ui, v),
-            v @ (View::Waterfall | View::History | View::Harmonic) => self.view_extras(ui, v),
+            v @ (View::Waterfall | View::History | View::Harmonic | View::Ucs) => {
+                self.view_extras(ui, v)
+            }
             _ => self.view_stability(ui),
         }
     }
@@ -1829,7 +1844,7 @@ impl WhirlApp {
                     // Taken only as a range inside what the solver accepts, from below to
                     // above; otherwise the last good one stays (and the fields show it again).
                     let (a, b) = (u.to_rad_s(au), u.to_rad_s(bu));
-                    let ok = a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= 1e7;
+                    let ok = a.is_finite() && b.is_finite() && 0.0 < a && a < b && b <= 1e7;
                     self.operating = Some(if ok {
                         (a, b)
                     } else {
@@ -1856,7 +1871,7 @@ impl WhirlApp {
         if moved || (n, modes) != (old.1, old.2) {
             let top = u.to_rad_s(top);
             let from = self.settings.speeds.first().copied().unwrap_or(0.0);
-            let from = if from < top { from } else { 0.0 };
+            let from = if top - from >= 1e-6 * top { from } else { 0.0 };
             let n = n.max(2);
             self.settings.speeds = (0..n)
                 .map(|i| from + (top - from) * i as f64 / (n - 1) as f64)
@@ -2286,6 +2301,7 @@ impl WhirlApp {
         match view {
             View::Waterfall => plots::waterfall(ui, &ex, self.unit),
             View::History => plots::history(ui, &ex, self.unit),
+            View::Ucs => plots::ucs(ui, &ex, self.unit),
             _ => plots::harmonic(ui, &ex, self.unit),
         }
     }
@@ -2388,7 +2404,9 @@ impl WhirlApp {
                     View::Bode | View::Polar | View::Orbit | View::Shape => {
                         self.view_response(ui, view)
                     }
-                    View::Waterfall | View::History | View::Harmonic => self.view_extras(ui, view),
+                    View::Waterfall | View::History | View::Harmonic | View::Ucs => {
+                        self.view_extras(ui, view)
+                    }
                     View::App => {}
                 });
             }

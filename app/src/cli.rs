@@ -60,8 +60,9 @@ enum Command {
     Critical {
         /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
         model: Option<PathBuf>,
-        /// Excitation orders, e.g. 1,2,0.5 (each above 0, at most 1000) [default: 1, and the
-        /// speed ratio of each rotor geared to another ratio: every shaft's own 1X].
+        /// Excitation orders, e.g. 1,2,0.5 (each above 0, at most 1000) [default: the model's
+        /// `analysis.orders`, else 1 and the speed ratio of each rotor geared to another ratio:
+        /// every shaft's own 1X].
         #[arg(long, allow_hyphen_values = true)]
         orders: Option<String>,
         /// Highest speed reported, with a unit (above 0, at most 1e7 rad/s) [default: the top of
@@ -296,7 +297,7 @@ struct RenderArgs {
     /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
     model: Option<PathBuf>,
     /// What to draw: mode, campbell, nc2o, stability, table, bode, polar, orbit, shape, waterfall,
-    /// history, harmonic or app (the whole window).
+    /// history, harmonic, ucs (the undamped critical speed map) or app (the whole window).
     #[arg(long, default_value = "app")]
     view: String,
     /// Speed of the mode shown, with a unit, 0 to 1e7 rad/s (default: 4000 rpm); the orbit
@@ -317,7 +318,7 @@ struct RenderArgs {
     #[arg(long, allow_hyphen_values = true)]
     frames: Option<String>,
     /// Top speed of the Campbell sweep, with a unit (above 0, at most 1e7 rad/s) [default: a
-    /// Nastran deck's CAMPBLL speeds, else 10000rpm]
+    /// Nastran deck's CAMPBLL speeds, else the model's `analysis.speed_range`, else 10000rpm]
     #[arg(long, allow_hyphen_values = true)]
     max: Option<String>,
     /// Output file (.png, or .gif with --frames).
@@ -1843,7 +1844,7 @@ fn render(a: &RenderArgs) -> Result<String, Failure> {
     req.path = a.model.clone();
     req.view = crate::app::View::parse(&a.view).ok_or_else(|| {
         user(format!(
-            "error: --view '{}': expected mode, campbell, nc2o, stability, table, bode, polar, orbit, shape, waterfall, history, harmonic or app",
+            "error: --view '{}': expected mode, campbell, nc2o, stability, table, bode, polar, orbit, shape, waterfall, history, harmonic, ucs or app",
             a.view
         ))
     })?;
@@ -2629,8 +2630,13 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     };
     let c = analysis::campbell(&model, &system, &speeds, &opts).map_err(solver)?;
     if c.curves.len() < modes {
+        let asked = if given_modes.is_some() {
+            format!("--modes {modes}")
+        } else {
+            format!("{modes} modes (the model's analysis.modes, or the default)")
+        };
         eprintln!(
-            "note: --modes {modes}: the model gives only {} curves to track",
+            "note: {asked}: the model gives only {} curves to track",
             c.curves.len()
         );
     }

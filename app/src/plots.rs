@@ -62,10 +62,11 @@ impl Axes {
     }
 
     fn frame(&self, ui: &Ui, title: &str, x_label: &str, y_label: &str) {
-        self.frame_with(ui, title, x_label, y_label, None);
+        self.frame_with(ui, title, x_label, y_label, None, None);
     }
 
-    /// [`Axes::frame`] with the y ticks given (a phase axis at multiples of 90°), or chosen.
+    /// [`Axes::frame`] with the y ticks given (a phase axis at multiples of 90°), or chosen,
+    /// and the x ticks given with their labels (the decades of a log axis), or chosen.
     fn frame_with(
         &self,
         ui: &Ui,
@@ -73,6 +74,7 @@ impl Axes {
         x_label: &str,
         y_label: &str,
         y_ticks: Option<&[f64]>,
+        x_ticks: Option<&[(f64, String)]>,
     ) {
         let p = ui.painter();
         let grid = Stroke::new(1.0, Color32::from_gray(225));
@@ -83,7 +85,14 @@ impl Axes {
         // narrow plot's numbers do not run together.
         let across = ((self.rect.width() / 70.0) as usize).clamp(2, 8);
         let up = ((self.rect.height() / 28.0) as usize).clamp(3, 6);
-        for t in nice_ticks(self.x.0, self.x.1, across) {
+        let x_ticks: Vec<(f64, String)> = match x_ticks {
+            Some(t) => t.to_vec(),
+            None => nice_ticks(self.x.0, self.x.1, across)
+                .into_iter()
+                .map(|t| (t, fmt_tick(t)))
+                .collect(),
+        };
+        for (t, label) in x_ticks {
             let s = self.to_screen(t, self.y.0);
             p.line_segment(
                 [pos2(s.x, self.rect.top()), pos2(s.x, self.rect.bottom())],
@@ -92,7 +101,7 @@ impl Axes {
             p.text(
                 s + vec2(0.0, 4.0),
                 Align2::CENTER_TOP,
-                fmt_tick(t),
+                label,
                 font.clone(),
                 text,
             );
@@ -1269,6 +1278,7 @@ pub fn bode(
         &format!("Speed ({})", unit_label(unit)),
         "phase (°)",
         Some(&[-180.0, -90.0, 0.0, 90.0, 180.0]),
+        None,
     );
     let p = ui.painter_at(rect);
     // Where the rotor is unstable a steady response is not what it does: shaded, and said so.
@@ -2065,6 +2075,183 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             run.push(at(i));
         }
         p.add(Shape::line(run, Stroke::new(w, c)));
+    }
+}
+
+/// The undamped critical speed map: the lowest lateral 1X critical speeds against a common
+/// isotropic bearing stiffness (log axis, decades), with each bearing's direct stiffnesses
+/// against speed laid over it (a constant bearing a vertical line, a tabled one its curve):
+/// where a bearing's curve crosses a critical-speed line lies that critical speed of the real
+/// machine, as far as the bearings are alike. Hover for values.
+pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
+    let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
+    let Some(map) = ex.ucs.as_ref().filter(|m| m.stiffness.len() >= 2) else {
+        ui.painter().text(
+            rect.center(),
+            Align2::CENTER_CENTER,
+            "No bearings (or too large a model): no undamped critical speed map.",
+            FontId::proportional(13.0),
+            Color32::from_gray(60),
+        );
+        return;
+    };
+    let lg = |k: f64| k.max(f64::MIN_POSITIVE).log10();
+    let (k0, k1) = (
+        lg(map.stiffness[0]),
+        lg(*map.stiffness.last().expect("two")),
+    );
+    let top = map
+        .critical_speeds
+        .iter()
+        .flatten()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let ax = Axes {
+        rect: plot_area(rect),
+        x: (k0, k1.max(k0 + 1e-9)),
+        y: (0.0, unit.from_rad_s(1.05 * top)),
+    };
+    let decades: Vec<(f64, String)> = (k0.ceil() as i32..=k1.floor() as i32)
+        .map(|e| (e as f64, format!("1e{e}")))
+        .collect();
+    ax.frame_with(
+        ui,
+        "Undamped critical speed map",
+        "bearing stiffness (N/m)",
+        &format!("critical speed ({})", unit_label(unit)),
+        None,
+        Some(&decades),
+    );
+    let p = ui.painter_at(ax.rect);
+    // The sweep's top speed, for scale, where it lies inside.
+    if let Some(&t) = ex.settings.speeds.last().filter(|&&t| t < 1.05 * top) {
+        let y = ax.to_screen(k0, unit.from_rad_s(t)).y;
+        p.extend(Shape::dashed_line(
+            &[pos2(ax.rect.left(), y), pos2(ax.rect.right(), y)],
+            Stroke::new(1.0, Color32::from_gray(150)),
+            6.0,
+            4.0,
+        ));
+    }
+    // The critical speeds, one line per rank (1st, 2nd, …) where every stiffness has one.
+    let ranks = map.critical_speeds.iter().map(Vec::len).max().unwrap_or(0);
+    let shade = [
+        Color32::from_rgb(30, 60, 150),
+        Color32::from_rgb(40, 110, 190),
+        Color32::from_rgb(70, 150, 210),
+        Color32::from_rgb(110, 180, 225),
+    ];
+    for r in 0..ranks {
+        let pts: Vec<Pos2> = map
+            .stiffness
+            .iter()
+            .zip(&map.critical_speeds)
+            .filter_map(|(&k, cs)| cs.get(r).map(|&w| ax.to_screen(lg(k), unit.from_rad_s(w))))
+            .collect();
+        p.add(Shape::line(pts, Stroke::new(2.0, shade[r % shade.len()])));
+    }
+    // Where a critical speed lies at stiffness k (log-linear between the map's stiffnesses).
+    let at_k = |r: usize, k: f64| -> Option<f64> {
+        let x = lg(k);
+        map.stiffness
+            .windows(2)
+            .zip(map.critical_speeds.windows(2))
+            .find_map(|(ks, cs)| {
+                let (a, b) = (lg(ks[0]), lg(ks[1]));
+                let (&wa, &wb) = (cs[0].get(r)?, cs[1].get(r)?);
+                (a <= x && x <= b).then(|| wa + (wb - wa) * (x - a) / (b - a))
+            })
+    };
+    // The bearings: k_xx solid, k_yy dashed where it differs.
+    let palette_b = [
+        Color32::from_rgb(220, 110, 20),
+        Color32::from_rgb(40, 150, 60),
+        Color32::from_rgb(170, 50, 150),
+        Color32::from_rgb(150, 110, 40),
+    ];
+    let mut names = Vec::new();
+    for (i, b) in map.bearings.iter().enumerate() {
+        let c = palette_b[i % palette_b.len()];
+        for (ks, dashed) in [(&b.kxx, false), (&b.kyy, true)] {
+            if dashed && b.kyy == b.kxx {
+                continue;
+            }
+            let pts: Vec<Pos2> = if b.speeds.len() <= 1 {
+                let k = lg(ks.first().copied().unwrap_or(0.0));
+                vec![ax.to_screen(k, ax.y.0), ax.to_screen(k, ax.y.1)]
+            } else {
+                b.speeds
+                    .iter()
+                    .zip(ks.iter())
+                    .map(|(&w, &k)| ax.to_screen(lg(k), unit.from_rad_s(w)))
+                    .collect()
+            };
+            if dashed {
+                p.extend(Shape::dashed_line(&pts, Stroke::new(1.5, c), 6.0, 4.0));
+            } else {
+                p.add(Shape::line(pts, Stroke::new(1.5, c)));
+            }
+            // A constant bearing: its crossings of the critical-speed lines, circled.
+            if b.speeds.len() <= 1
+                && let Some(&k) = ks.first()
+            {
+                for r in 0..ranks {
+                    if let Some(w) = at_k(r, k) {
+                        let pt = ax.to_screen(lg(k), unit.from_rad_s(w));
+                        p.circle_stroke(pt, 4.5, Stroke::new(1.5, Color32::from_gray(20)));
+                    }
+                }
+            }
+        }
+        let what = if b.speeds.len() <= 1 {
+            let (kx, ky) = (b.kxx.first().copied(), b.kyy.first().copied());
+            match (kx, ky) {
+                (Some(x), Some(y)) if x == y => format!("{} · k {x:.2e} N/m", b.name),
+                (Some(x), Some(y)) => format!("{} · k_xx {x:.2e}, k_yy {y:.2e} N/m", b.name),
+                _ => b.name.clone(),
+            }
+        } else {
+            format!("{} · speed table", b.name)
+        };
+        names.push((what, c));
+    }
+    // Key: the bearings in their colours, top left (k_yy dashed where it differs from k_xx).
+    let mut y = ax.rect.top() + 6.0;
+    for (name, c) in names.iter().take(6) {
+        p.text(
+            pos2(ax.rect.left() + 8.0, y),
+            Align2::LEFT_TOP,
+            name,
+            FontId::proportional(11.0),
+            *c,
+        );
+        y += 14.0;
+    }
+    if let Some(h) = response.hover_pos()
+        && ax.rect.contains(h)
+    {
+        let (lk, w) = ax.from_screen(h);
+        let k = 10f64.powf(lk);
+        // The nearest stiffness of the map, and its critical speeds.
+        let i = (0..map.stiffness.len())
+            .min_by(|&a, &b| {
+                (lg(map.stiffness[a]) - lk)
+                    .abs()
+                    .total_cmp(&(lg(map.stiffness[b]) - lk).abs())
+            })
+            .unwrap_or(0);
+        let list: Vec<String> = map.critical_speeds[i]
+            .iter()
+            .map(|&c| format!("{:.0}", unit.from_rad_s(c)))
+            .collect();
+        let tip = format!(
+            "k = {k:.3e} N/m, {w:.0} {u}\nat k = {:.3e} N/m: {} {u}",
+            map.stiffness[i],
+            list.join(", "),
+            u = unit_label(unit)
+        );
+        response.on_hover_text_at_pointer(tip);
     }
 }
 

@@ -130,6 +130,77 @@ pub struct Extras {
     /// Unbalance-response peaks of the probe over the sweep's range, refined between the
     /// samples (peak and half-power speeds solved for, not interpolated).
     pub peaks: Option<Vec<Peak>>,
+    /// The undamped critical speed map ([`ucs_stiffness`]), with the bearings' curves.
+    pub ucs: Option<whirl_solver::analysis::UcsMap>,
+}
+
+/// Stiffnesses of the workbench's undamped critical speed map: ten a decade, from two whole
+/// decades below the decade of the softest bearing's direct stiffness to two above the
+/// stiffest's decade, six decades at most (1e5–1e9 N/m without bearings; 1e4–1e9 for
+/// bearings of 1–9.9 MN/m). Whole decades keep the grid while a stiffness is dragged within
+/// one, and with it the map ([`ucs_cached`]).
+pub fn ucs_stiffness(model: &FeModel) -> Vec<f64> {
+    let ks: Vec<f64> = model
+        .bearings
+        .iter()
+        .flat_map(|b| b.rows.iter().flat_map(|r| [r.0[0], r.0[3]]))
+        .filter(|k| k.is_finite() && *k > 0.0)
+        .collect();
+    let (lo, hi) = if ks.is_empty() {
+        (5, 9)
+    } else {
+        let lo = ks.iter().copied().fold(f64::INFINITY, f64::min).log10();
+        let hi = ks.iter().copied().fold(0.0, f64::max).log10();
+        let lo = lo.floor() as i32;
+        (lo - 2, (hi.floor() as i32 + 3).min(lo + 4))
+    };
+    let n = 10 * (hi - lo) as usize + 1;
+    (0..n)
+        .map(|i| 10f64.powf(lo as f64 + i as f64 / 10.0))
+        .collect()
+}
+
+std::thread_local! {
+    /// The last map's model (with the bearings' lateral coefficients left out: the map
+    /// replaces them) and stiffnesses, and the map.
+    static UCS: std::cell::RefCell<Option<(Document, Vec<f64>, whirl_solver::analysis::UcsMap)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// The undamped critical speed map of `doc`, solved again only when something it depends on
+/// changed: an edit of a bearing's lateral stiffness or damping (a drag) keeps the map and
+/// redraws the bearings' lines over it.
+fn ucs_cached(doc: &Document, model: &FeModel) -> Option<whirl_solver::analysis::UcsMap> {
+    use whirl_solver::model::document::Coef;
+    let mut key = doc.clone();
+    key.analysis = Default::default();
+    for b in &mut key.bearings {
+        b.speeds.clear();
+        for c in [
+            &mut b.kxx, &mut b.kxy, &mut b.kyx, &mut b.kyy, &mut b.cxx, &mut b.cxy, &mut b.cyx,
+            &mut b.cyy,
+        ] {
+            *c = Coef::Constant(0.0);
+        }
+    }
+    let ks = ucs_stiffness(model);
+    let hit = UCS.with(|c| {
+        c.borrow()
+            .as_ref()
+            .filter(|(d, k, _)| *d == key && *k == ks)
+            .map(|(_, _, m)| m.clone())
+    });
+    let map = match hit {
+        Some(mut m) => {
+            m.bearings = whirl_solver::analysis::ucs_map(model, &[], 4)
+                .ok()?
+                .bearings;
+            m
+        }
+        None => whirl_solver::analysis::ucs_map(model, &ks, 4).ok()?,
+    };
+    UCS.with(|c| *c.borrow_mut() = Some((key, ks, map.clone())));
+    Some(map)
 }
 
 /// A harmonic-balance sweep in ascending speed: speeds (rad/s), peak displacement of the probe
@@ -664,6 +735,8 @@ pub enum WireReply {
         harmonic: Option<[HbBranch; 2]>,
         /// Refined unbalance-response peaks.
         peaks: Option<Vec<Peak>>,
+        /// The undamped critical speed map.
+        ucs: Option<whirl_solver::analysis::UcsMap>,
     },
     /// [`Reply::Invalid`]: the page builds the model again for the error.
     Invalid {
@@ -770,6 +843,7 @@ impl From<Reply> for WireReply {
                 waterfall: e.waterfall,
                 harmonic: e.harmonic,
                 peaks: e.peaks,
+                ucs: e.ucs,
             },
             Reply::Invalid { id, .. } => WireReply::Invalid { id },
             Reply::Failed { id, message } => WireReply::Failed { id, message },
@@ -828,6 +902,7 @@ impl WireReply {
                 waterfall,
                 harmonic,
                 peaks,
+                ucs,
                 ..
             } => Reply::Extras(Box::new(Extras {
                 id,
@@ -840,6 +915,7 @@ impl WireReply {
                 waterfall,
                 harmonic,
                 peaks,
+                ucs,
             })),
             WireReply::Invalid { .. } => Reply::Failed {
                 id,
@@ -1054,7 +1130,11 @@ pub fn extras(id: u64, doc: &Document, settings: &Settings, cancel: transient::C
         waterfall: None,
         harmonic: None,
         peaks: None,
+        ucs: None,
     };
+    if system.dofs.n() <= EXTRAS_MAX_DOFS && !model.bearings.is_empty() {
+        out.ucs = ucs_cached(doc, &model);
+    }
     let (Some(p), true) = (probe, system.dofs.n() <= EXTRAS_MAX_DOFS) else {
         return Reply::Extras(Box::new(out));
     };
@@ -1372,5 +1452,39 @@ mod tests {
             reply.into_reply(&doc),
             Some(Reply::Invalid { id: 3, .. })
         ));
+    }
+
+    /// The map is kept through an edit of a bearing's lateral stiffness within its decade (the
+    /// map replaces those coefficients), with the bearing's line moved; an edit it depends on
+    /// (a shaft diameter) solves it again, equal to a new map of the edited model.
+    #[test]
+    fn the_ucs_map_is_kept_through_a_bearing_drag_only() {
+        use whirl_solver::model::document::Coef;
+        let doc = parse_document(crate::cli::DEFAULT_MODEL, "m.toml").unwrap();
+        let model = FeModel::from_document(&doc).unwrap();
+        let first = ucs_cached(&doc, &model).expect("a map");
+        let mut dragged = doc.clone();
+        dragged.bearings[0].kxx = Coef::Constant(2e6);
+        let dm = FeModel::from_document(&dragged).unwrap();
+        let kept = ucs_cached(&dragged, &dm).expect("a map");
+        assert_eq!(kept.stiffness, first.stiffness);
+        assert_eq!(kept.critical_speeds, first.critical_speeds);
+        assert_eq!(kept.bearings[0].kxx, vec![2e6]);
+        let fresh = whirl_solver::analysis::ucs_map(&dm, &ucs_stiffness(&dm), 4).unwrap();
+        assert_eq!(kept, fresh);
+        let mut heavier = doc.clone();
+        let od = heavier.rotors[0]
+            .stations
+            .iter_mut()
+            .find_map(|st| st.od.as_mut())
+            .expect("a shaft diameter");
+        *od *= 1.2;
+        let hm = FeModel::from_document(&heavier).unwrap();
+        let again = ucs_cached(&heavier, &hm).expect("a map");
+        assert_ne!(again.critical_speeds, first.critical_speeds);
+        assert_eq!(
+            again,
+            whirl_solver::analysis::ucs_map(&hm, &ucs_stiffness(&hm), 4).unwrap()
+        );
     }
 }

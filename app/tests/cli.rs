@@ -1086,6 +1086,33 @@ fn analysis_commands_read_decks_and_import_prints_the_report() {
         "the report names cards: {text}"
     );
     assert_close(&wds(out.to_str().unwrap(), "4000rpm"), &toml, 1e-6);
+    // The deck's evenly spaced CAMPBLL speeds (0, 500, …, 4000 rpm) stay with the imported
+    // model as its [analysis] range and count: its Campbell diagram sweeps them too.
+    assert!(
+        text.contains("kept as the [analysis] speed_range"),
+        "{text}"
+    );
+    let back = json(&["campbell", out.to_str().unwrap(), "--modes", "4", "--json"]);
+    let from_deck = json(&[
+        "campbell",
+        "assets/models/friswell_5_9_1.bdf",
+        "--modes",
+        "4",
+        "--json",
+    ]);
+    let speeds = |v: &Value| -> Vec<f64> {
+        v["speeds_rad_s"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (speeds(&back), speeds(&from_deck));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-9 * y.max(1.0), "{x} vs {y}");
+    }
 }
 
 #[test]

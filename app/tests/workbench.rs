@@ -1616,3 +1616,49 @@ fn analysis_settings_are_kept_in_the_model_file() {
     assert_eq!(h.state().settings.speeds, defaults.speeds);
     assert_eq!(h.state().settings.modes, defaults.modes);
 }
+
+/// The undamped critical speed map tab: ten stiffnesses a decade from two decades below the
+/// bearings' decade (Friswell 5.9.1: 1 MN/m) to two above it, and where the bearings' line crosses the
+/// map lie the model's own 1X critical speeds: 5.9.1 is undamped and its two bearings are
+/// isotropic and equal, so the map at 1 MN/m equals the lowest four lateral critical speeds of
+/// the sweep (to 1e-9). The view draws.
+#[test]
+fn the_ucs_tab_maps_critical_speeds_against_bearing_stiffness() {
+    let app = solved(4000.0);
+    let ex = app.extras.clone().expect("extras");
+    let sweep = app.sweep.clone().expect("a sweep");
+    let map = ex.ucs.clone().expect("a map");
+    let (k0, k1) = (map.stiffness[0], *map.stiffness.last().unwrap());
+    assert!(
+        (k0 / 1e4 - 1.0).abs() < 1e-9 && (k1 / 1e9 - 1.0).abs() < 1e-9,
+        "{k0} {k1}"
+    );
+    assert_eq!(map.stiffness.len(), 51);
+    let i = map
+        .stiffness
+        .iter()
+        .position(|&k| (k / 1e6 - 1.0).abs() < 1e-9)
+        .expect("1 MN/m on the grid");
+    let own: Vec<f64> = sweep
+        .criticals
+        .iter()
+        .filter(|c| c.order == 1.0 && c.whirl.is_lateral())
+        .map(|c| c.speed)
+        .take(4)
+        .collect();
+    assert_eq!(own.len(), 4, "{own:?}");
+    for (r, w) in own.iter().enumerate() {
+        let m = map.critical_speeds[i][r];
+        assert!(
+            (m - w).abs() < 1e-9 * w,
+            "critical {w} rad/s against the map's {m}"
+        );
+    }
+    let mut app = app;
+    let img = rendered(&mut app, View::Ucs, [800, 500]);
+    let blue = [30.0 / 255.0, 60.0 / 255.0, 150.0 / 255.0, 1.0];
+    assert!(
+        count(&img, blue) > 200,
+        "the first critical-speed line is drawn"
+    );
+}

@@ -543,7 +543,7 @@ pub fn critical_speeds_with(
 }
 
 /// An undamped critical speed map: critical speeds against a common bearing stiffness.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UcsMap {
     /// Bearing stiffness values, N/m.
     pub stiffness: Vec<f64>,
@@ -554,7 +554,7 @@ pub struct UcsMap {
 }
 
 /// A bearing's direct stiffness against rotor speed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BearingCurve {
     /// Bearing name.
     pub name: String,

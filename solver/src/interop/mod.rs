@@ -299,8 +299,58 @@ pub fn import_str(
                 format,
             })
         }
-        Format::Nastran => nastran::import_deck(text, file, dir, &bulk::disk_reader),
+        Format::Nastran => {
+            let mut i = nastran::import_deck(text, file, dir, &bulk::disk_reader)?;
+            keep_speeds(&mut i);
+            Ok(i)
+        }
         Format::Ross => ross::import_ross(text, file),
+    }
+}
+
+/// A deck's Campbell speeds, where they are evenly spaced from below to above, become the
+/// model's `[analysis]` speed range and count, so that a saved `whirl/1` file keeps them; the
+/// report says which.
+fn keep_speeds(i: &mut Imported) {
+    let Some(s) = i.speeds.as_ref().filter(|s| s.len() >= 2) else {
+        return;
+    };
+    let (lo, hi, n) = (s[0], s[s.len() - 1], s.len());
+    let even = hi > lo
+        && s.iter().enumerate().all(|(k, &w)| {
+            let want = lo + (hi - lo) * k as f64 / (n - 1) as f64;
+            (w - want).abs() <= 1e-9 * hi.abs().max(1.0)
+        });
+    let rpm = std::f64::consts::PI / 30.0;
+    if even
+        && n <= crate::model::document::AnalysisSpec::MAX_SPEEDS
+        && hi <= crate::model::document::AnalysisSpec::MAX_SPEED
+        && lo >= 0.0
+    {
+        i.doc.analysis.speed_range = Some([lo, hi]);
+        i.doc.analysis.speed_count = Some(n);
+        i.report.push(
+            Severity::Note,
+            "",
+            None,
+            "CAMPBLL".to_owned(),
+            format!(
+                "the {n} Campbell speeds ({:.6} to {:.6} rpm) are kept as the [analysis] speed_range and speed_count",
+                lo / rpm,
+                hi / rpm
+            ),
+        );
+    } else {
+        i.report.push(
+            Severity::Unsupported,
+            "",
+            None,
+            "CAMPBLL".to_owned(),
+            format!(
+                "the {n} Campbell speeds are not evenly spaced from below to above: the analyses of \
+                 this deck use them, but a saved whirl/1 file keeps no speed list"
+            ),
+        );
     }
 }
 

@@ -420,6 +420,15 @@ fn err(path: FieldPath, msg: impl Into<String>) -> ModelError {
 /// matrices clear of overflow, which would otherwise give silently wrong modes.
 pub const MAX_MAGNITUDE: f64 = 1e30;
 
+/// A number as a message shows it: plain, or with an exponent where plain would be long.
+fn num(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e9) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// The `[analysis]` section's rules: speed ranges from below to above within 0–1e7 rad/s,
 /// counts within their limits, orders as the commands take them.
 fn check_analysis(
@@ -431,13 +440,28 @@ fn check_analysis(
     let range = |key: &str, r: Option<[f64; 2]>, rest: bool| -> Result<(), ModelError> {
         let Some([lo, hi]) = r else { return Ok(()) };
         let from_ok = if rest { 0.0 <= lo } else { 0.0 < lo };
+        // Wide enough for the largest sweep's speeds to differ (a range of round-off gave a
+        // sweep of equal speeds).
+        let wide = hi - lo >= 1e-6 * hi.abs().max(1.0);
         if !(lo.is_finite() && hi.is_finite() && from_ok && lo < hi && hi <= A::MAX_SPEED) {
             return Err(err(
                 p.key(key),
                 format!(
-                    "[{lo}, {hi}] must be [from, to] in rad/s with 0 {} from < to ≤ {:e}",
+                    "[{}, {}] must be [from, to] in rad/s with 0 {} from < to ≤ {:e}",
+                    num(lo),
+                    num(hi),
                     if rest { "≤" } else { "<" },
                     A::MAX_SPEED
+                ),
+            ));
+        }
+        if !wide {
+            return Err(err(
+                p.key(key),
+                format!(
+                    "[{}, {}] is too narrow to sweep: make to − from at least 1e-6·to",
+                    num(lo),
+                    num(hi)
                 ),
             ));
         }
@@ -445,6 +469,21 @@ fn check_analysis(
     };
     range("speed_range", a.speed_range, true)?;
     range("operating", a.operating, false)?;
+    if let (Some([a0, b0]), Some([lo, hi])) = (a.operating, a.speed_range)
+        && (a0 < lo || b0 > hi)
+    {
+        return Err(err(
+            p.key("operating"),
+            format!(
+                "[{}, {}] lies outside the speed_range [{}, {}]: the sweeps would not reach \
+                 the operating speeds, and their margins would miss what lies there",
+                num(a0),
+                num(b0),
+                num(lo),
+                num(hi)
+            ),
+        ));
+    }
     if let Some(n) = a.speed_count
         && !(2..=A::MAX_SPEEDS).contains(&n)
     {

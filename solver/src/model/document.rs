@@ -66,7 +66,11 @@ pub struct Document {
 pub struct AnalysisSpec {
     /// Speeds swept [from, to], rad/s: the Campbell diagram's, the critical speeds' top, the
     /// unbalance and harmonic-balance sweeps'.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "two_numbers"
+    )]
     pub speed_range: Option<[f64; 2]>,
     /// Reference speeds of the Campbell sweep (2 to 2001).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -77,9 +81,26 @@ pub struct AnalysisSpec {
     /// Excitation orders of the order lines and critical speeds (each above 0, at most 1000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orders: Option<Vec<f64>>,
-    /// Operating speed range [from, to], rad/s, for separation margins.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Operating speed range [from, to], rad/s, 0 < from, inside `speed_range` where that is
+    /// given, for separation margins.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "two_numbers"
+    )]
     pub operating: Option<[f64; 2]>,
+}
+
+/// A `[from, to]` pair: exactly two numbers (a longer array was cut to its first two).
+fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    match v[..] {
+        [a, b] => Ok(Some([a, b])),
+        _ => Err(serde::de::Error::custom(format!(
+            "expected [from, to], two numbers in rad/s, not {} of them",
+            v.len()
+        ))),
+    }
 }
 
 impl AnalysisSpec {
