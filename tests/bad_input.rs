@@ -411,3 +411,30 @@ fn analysis_settings_are_checked() {
     assert!(plain.analysis.is_empty());
     assert!(!toml::to_string_pretty(&plain).unwrap().contains("analysis"));
 }
+
+/// Fixed-length arrays take exactly their count: a longer one was cut to its first numbers
+/// without a word (a fourth gravity component, a third cubic coefficient were dropped).
+#[test]
+fn fixed_length_arrays_take_exactly_their_count() {
+    expect(
+        &GOOD.replace(
+            "format = \"whirl/1\"",
+            "format = \"whirl/1\"\ngravity = [0.0, -9.81, 0.0, 7.0]",
+        ),
+        2,
+        "expected 3 numbers, not 4 of them",
+    );
+    expect(
+        &GOOD.replace(
+            "kyy = 1e6\n[[bearings]]",
+            "kyy = 1e6\ncubic = [1e12, 1e12, 5.0]\n[[bearings]]",
+        ),
+        15,
+        "expected 2 numbers, not 3 of them",
+    );
+    expect(
+        &GOOD.replace("name = \"r\"", "name = \"r\"\naxis = [0.0, 1.0]"),
+        4,
+        "expected 3 numbers, not 2 of them",
+    );
+}

@@ -22,7 +22,7 @@ pub struct Document {
     #[serde(default)]
     pub title: String,
     /// Gravity vector in m/s² (default `[0, -9.81, 0]`: y is up).
-    #[serde(default = "default_gravity")]
+    #[serde(default = "default_gravity", deserialize_with = "exact")]
     pub gravity: [f64; 3],
     /// Materials that add to or override the built-in library (steel, aluminium, titanium).
     #[serde(default)]
@@ -89,6 +89,22 @@ pub struct AnalysisSpec {
         deserialize_with = "two_numbers"
     )]
     pub operating: Option<[f64; 2]>,
+}
+
+/// An array of exactly `N` numbers: a longer one was cut to its first `N` without a word
+/// (`gravity = [0, -9.81, 0, 7]` read as `[0, -9.81, 0]`), a shorter one named no count.
+fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    <[f64; N]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!("expected {N} numbers, not {} of them", v.len()))
+    })
+}
+
+/// [`exact`] for an optional field.
+fn exact_opt<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<Option<[f64; N]>, D::Error> {
+    exact::<D, N>(d).map(Some)
 }
 
 /// A `[from, to]` pair: exactly two numbers (a longer array was cut to its first two).
@@ -165,6 +181,7 @@ pub struct NodeSpec {
     /// Unique node name.
     pub name: String,
     /// Position in metres.
+    #[serde(deserialize_with = "exact")]
     pub pos: [f64; 3],
     /// Fixed degrees of freedom: any of `ux uy uz rx ry rz`, or `all`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -208,11 +225,15 @@ pub struct RotorSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<String>,
     /// Station-table form: the position of axial station 0 (m).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact")]
     pub origin: [f64; 3],
     /// Spin axis (normalised on use). For the explicit form it defaults to the direction from
     /// the first node to the last; for the station table to +z (stations run along it).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub axis: Option<[f64; 3]>,
     /// Include shear deformation (Timoshenko). Off gives Euler–Bernoulli bending.
     #[serde(default = "default_true")]
@@ -356,7 +377,7 @@ pub struct MassSpec {
     /// Mass, kg.
     pub m: f64,
     /// Moments of inertia about the global x, y, z axes through the node, kg·m².
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact")]
     pub inertia: [f64; 3],
 }
 
@@ -482,7 +503,11 @@ pub struct BearingSpec {
     /// Hardening (positive) or softening cubic stiffness in a and b, N/m³: a force k₃·d³ on
     /// top of the linear one. Nonlinear: used by the harmonic-balance and transient analyses;
     /// modes, Campbell and critical speeds see the linear bearing only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub cubic: Option<[f64; 2]>,
     /// A tabulated spring force in a and b, on top of the linear one (nonlinear, like `cubic`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -560,7 +585,11 @@ pub struct FrameSpec {
     /// Cross-section.
     pub section: SectionSpec,
     /// Direction of the local x axis (default: global x, or global y for an element along x).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub orient: Option<[f64; 3]>,
     /// Material (default: the stator's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -577,9 +606,10 @@ pub struct SpringSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to: Option<String>,
     /// Stiffness for ux uy uz (N/m) and rx ry rz (N·m/rad).
+    #[serde(deserialize_with = "exact")]
     pub k: [f64; 6],
     /// Damping for the same directions.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact")]
     pub c: [f64; 6],
 }
 
@@ -679,7 +709,11 @@ pub struct CrackSpec {
     #[serde(default)]
     pub angle_deg: f64,
     /// Global direction in which ξ points when the crack is fully open (default: gravity's).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact_opt"
+    )]
     pub opens_toward: Option<[f64; 3]>,
     /// `false` keeps the crack open at every angle (an asymmetric shaft element).
     #[serde(default = "default_true")]
