@@ -403,8 +403,8 @@ fn a_repeated_pair_of_an_isotropic_rotor_is_one_forward_and_one_backward_circle(
 /// Friswell 5.9.1 on 10 kN/m bearings at 534.0707511 rad/s: the real QZ returned eleven of its
 /// 2×2 blocks as two unrelated imaginary values, and the dense solver, reading each block as a
 /// mode and its conjugate, listed 31 of the 42 modes (a Campbell curve failed there). Every
-/// mode is there now, each with a small residual, as many as 1 mrad/s lower, and the sparse
-/// solver's 24 lowest are among them to 1e-9.
+/// mode is there now (one per free DOF), each with a small residual, as many as 1 mrad/s
+/// lower, and the sparse solver's 24 lowest are among them to 1e-9.
 #[test]
 fn the_dense_solver_keeps_every_mode_where_the_real_qz_pairs_fail() {
     use whirl_solver::analysis::{Method, ModeOptions, modes};
@@ -418,7 +418,8 @@ fn the_dense_solver_keeps_every_mode_where_the_real_qz_pairs_fail() {
     let here = modes_at(&model, &system, at);
     let near = modes_at(&model, &system, at - 1e-3);
     assert_eq!(here.modes.len(), near.modes.len());
-    assert!(here.modes.len() >= 42, "{}", here.modes.len());
+    // An undamped rotor has one mode per free DOF (each a ± pair of imaginary eigenvalues).
+    assert_eq!(here.modes.len(), system.dofs.n());
     for m in &here.modes {
         assert!(
             m.residual < 1e-9,

@@ -702,7 +702,7 @@ impl WhirlApp {
     pub fn settings_from_doc(&mut self) {
         let a = self.doc.analysis.clone();
         let base = &self.base_settings;
-        let n = a.speed_count.unwrap_or(base.speeds.len()).max(2);
+        let n = a.speed_count.unwrap_or(base.speeds.len());
         let (lo, hi) = match a.speed_range {
             Some([lo, hi]) => (lo, hi),
             None => (
@@ -713,9 +713,7 @@ impl WhirlApp {
         self.settings.speeds = if a.speed_range.is_none() && a.speed_count.is_none() {
             base.speeds.clone()
         } else {
-            (0..n)
-                .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-                .collect()
+            whirl_solver::units::even_speeds(lo, hi, n)
         };
         self.settings.modes = a.modes.unwrap_or(base.modes);
         let orders = a
@@ -1872,10 +1870,7 @@ impl WhirlApp {
             let top = u.to_rad_s(top);
             let from = self.settings.speeds.first().copied().unwrap_or(0.0);
             let from = if top - from >= 1e-6 * top { from } else { 0.0 };
-            let n = n.max(2);
-            self.settings.speeds = (0..n)
-                .map(|i| from + (top - from) * i as f64 / (n - 1) as f64)
-                .collect();
+            self.settings.speeds = whirl_solver::units::even_speeds(from, top, n);
             self.settings.modes = modes.max(1);
             self.settings_to_doc();
         }

@@ -1062,7 +1062,7 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
             .analysis
             .speed_range
             .unwrap_or([0.0, 10_000.0 * std::f64::consts::PI / 30.0]);
-        spread(lo, hi, 401)
+        whirl_solver::units::even_speeds(lo, hi, 401)
     });
     let opts = parse_response_method(&a.out.method, &a.out.modes)?;
     let mut probes = Vec::new();
@@ -1219,9 +1219,9 @@ fn harmonic(a: &HarmonicArgs) -> Result<String, Failure> {
     let (model, system) = load(Some(&a.model))?;
     let speeds = given.unwrap_or_else(|| match model.analysis.speed_range {
         // Every harmonic-balance speed lies above 0: a range from rest starts a step above.
-        Some([0.0, hi]) => spread(hi / 241.0, hi, 241),
-        Some([lo, hi]) => spread(lo, hi, 241),
-        None => spread(60.0, 300.0, 241),
+        Some([0.0, hi]) => whirl_solver::units::even_speeds(hi / 241.0, hi, 241),
+        Some([lo, hi]) => whirl_solver::units::even_speeds(lo, hi, 241),
+        None => whirl_solver::units::even_speeds(60.0, 300.0, 241),
     });
     let nh = parse_positive("--harmonics", &a.harmonics)?;
     if nh > 50 {
@@ -2496,13 +2496,6 @@ struct CampbellArgs {
     method: String,
 }
 
-/// `n` speeds evenly from `a` to `b`, rad/s.
-fn spread(a: f64, b: f64, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-        .collect()
-}
-
 /// The excitation orders a model asks for: its `analysis.orders`, else every shaft's own 1X.
 fn model_orders(model: &FeModel) -> Vec<f64> {
     model
@@ -2612,10 +2605,9 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
             }
             d
         }
-        (None, None) => model
-            .analysis
-            .sweep(101)
-            .unwrap_or_else(|| spread(0.0, 10_000.0 * std::f64::consts::PI / 30.0, 101)),
+        (None, None) => model.analysis.sweep(101).unwrap_or_else(|| {
+            whirl_solver::units::even_speeds(0.0, 10_000.0 * std::f64::consts::PI / 30.0, 101)
+        }),
     };
     let method = method.unwrap_or(if system.dofs.n() > analysis::AUTO_SPARSE_DOFS {
         analysis::Method::Sparse
@@ -2780,21 +2772,19 @@ fn critical(
         );
     }
     if several {
-        for &o in &orders {
-            let own: Vec<&str> = model
+        for g in crate::plots::shaft_groups(&model, &orders) {
+            let own: Vec<&str> = g
                 .rotors
                 .iter()
-                .filter(|r| r.speed_offset == 0.0 && r.speed_ratio.abs() == o)
-                .map(|r| r.name.as_str())
+                .map(|&r| model.rotors[r].name.as_str())
                 .collect();
-            if !own.is_empty() {
-                out += &format!(
-                    "note: order {o} is the 1X of {}: its unbalance excites the roots of its \
-                     own modes (rotor column) and of the stator's on it, not another shaft's \
-                     where the shafts are not coupled\n",
-                    own.join(", ")
-                );
-            }
+            out += &format!(
+                "note: order {} is the 1X of {}: its unbalance excites the roots of its own \
+                 modes (rotor column) and of the stator's on it, not another shaft's where the \
+                 shafts are not coupled\n",
+                g.order,
+                own.join(", ")
+            );
         }
     }
     for c in cs.iter().filter(|c| !c.clamped_bearings.is_empty()) {

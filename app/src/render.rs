@@ -121,8 +121,8 @@ pub fn solved_app(req: &Request) -> Result<WhirlApp, RenderError> {
     } else if let Some(s) = &req.speeds {
         app.settings.speeds = s.clone();
     } else if let Some(top) = req.max_speed {
-        let n = app.settings.speeds.len().max(2);
-        app.settings.speeds = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
+        let n = app.settings.speeds.len();
+        app.settings.speeds = whirl_solver::units::even_speeds(0.0, top, n);
     }
     if let Some(s) = req.speed {
         app.mode_speed = s;

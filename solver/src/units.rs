@@ -102,6 +102,14 @@ pub fn parse_speed(s: &str) -> Result<f64, SpeedError> {
     Ok(u.to_rad_s(v))
 }
 
+/// `count` speeds evenly from `start` to `stop` (both included; at least two).
+pub fn even_speeds(start: f64, stop: f64, count: usize) -> Vec<f64> {
+    let n = count.max(2);
+    (0..n)
+        .map(|i| start + (stop - start) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
 /// Parses a speed range `start:stop:count`, e.g. `0:10000rpm:101` (the unit of `stop` applies
 /// to a bare `start`), into `count` equally spaced speeds in rad/s.
 pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
@@ -137,9 +145,7 @@ pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
     if stop <= start {
         return Err(format!("speed range '{s}': stop must be above start"));
     }
-    Ok((0..count)
-        .map(|i| start + (stop - start) * i as f64 / (count - 1) as f64)
-        .collect())
+    Ok(even_speeds(start, stop, count))
 }
 
 #[cfg(test)]

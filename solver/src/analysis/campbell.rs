@@ -1651,11 +1651,16 @@ fn finish(sw: Sweep, opts: &CampbellOptions) -> Campbell {
     }
 }
 
-/// For every curve whose damping changes from positive to negative, the first such speed, by
-/// linear interpolation of σ between the last stable and the first unstable point. Damping
+/// |ζ| at or below which a point is neither stable nor unstable (the onsets, the ranges and
+/// the curves unstable from the start all read it so).
+const MARGINAL: f64 = 1e-9;
+
+/// For every curve whose damping changes from positive to negative, the first such speed: the
+/// zero of σ on the cubic through the points around the two neighbours where it changes sign
+/// ([`bracketed_zero`]), linear between the last stable and the first unstable point where
+/// marginal points lie between them. Damping
 /// ratios within ±1e-9 count as neither (undamped modes carry round-off in σ).
 pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
-    const MARGINAL: f64 = 1e-9;
     let mut out = Vec::new();
     for curve in &c.curves {
         let pts = &curve.points;
@@ -1692,7 +1697,6 @@ pub fn instability_onsets(c: &Campbell) -> Vec<Onset> {
 /// curve enters the window): no onset lies in the range for them, yet the machine is unstable
 /// there. Each as an [`Onset`] at that first speed, lowest first.
 pub fn unstable_from_start(c: &Campbell) -> Vec<Onset> {
-    const MARGINAL: f64 = 1e-9;
     let mut out: Vec<Onset> = c
         .curves
         .iter()
@@ -1713,7 +1717,6 @@ pub fn unstable_from_start(c: &Campbell) -> Vec<Onset> {
 /// [`instability_onsets`]) to where it crosses back, or to the last speed. A steady forced
 /// response there is not what the machine does: any disturbance grows.
 pub fn unstable_ranges(c: &Campbell) -> Vec<(f64, f64)> {
-    const MARGINAL: f64 = 1e-9;
     let mut spans: Vec<(f64, f64)> = Vec::new();
     let zero = |p: &CurvePoint, q: &CurvePoint| {
         let t = -p.sigma / (q.sigma - p.sigma);
@@ -1816,8 +1819,8 @@ pub struct OrderCrossing {
     pub whirl: Whirl,
 }
 
-/// Intersections of every curve with the order lines, by linear interpolation of ω_d − nΩ
-/// between the bracketing points.
+/// Intersections of every curve with the order lines: the zero of ω_d − nΩ between the
+/// bracketing points, on the cubic through the points around them ([`bracketed_zero`]).
 pub fn order_crossings(c: &Campbell, orders: &[f64]) -> Vec<OrderCrossing> {
     let mut out = Vec::new();
     for &n in orders {

@@ -317,10 +317,9 @@ fn keep_speeds(i: &mut Imported) {
     };
     let (lo, hi, n) = (s[0], s[s.len() - 1], s.len());
     let even = hi > lo
-        && s.iter().enumerate().all(|(k, &w)| {
-            let want = lo + (hi - lo) * k as f64 / (n - 1) as f64;
-            (w - want).abs() <= 1e-9 * hi.abs().max(1.0)
-        });
+        && s.iter()
+            .zip(crate::units::even_speeds(lo, hi, n))
+            .all(|(&w, want)| (w - want).abs() <= 1e-9 * hi.abs().max(1.0));
     let rpm = std::f64::consts::PI / 30.0;
     if even
         && n <= crate::model::document::AnalysisSpec::MAX_SPEEDS

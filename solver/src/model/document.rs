@@ -94,10 +94,7 @@ pub struct AnalysisSpec {
 /// An array of exactly `N` numbers: a longer one was cut to its first `N` without a word
 /// (`gravity = [0, -9.81, 0, 7]` read as `[0, -9.81, 0]`), a shorter one named no count.
 fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
-    let v: Vec<f64> = Vec::deserialize(d)?;
-    <[f64; N]>::try_from(v.as_slice()).map_err(|_| {
-        serde::de::Error::custom(format!("expected {N} numbers, not {} of them", v.len()))
-    })
+    numbers(d, |got| format!("expected {N} numbers, not {got} of them"))
 }
 
 /// [`exact`] for an optional field.
@@ -107,16 +104,21 @@ fn exact_opt<'de, D: serde::Deserializer<'de>, const N: usize>(
     exact::<D, N>(d).map(Some)
 }
 
-/// A `[from, to]` pair: exactly two numbers (a longer array was cut to its first two).
+/// A `[from, to]` pair of speeds: [`exact`] with the pair's own message.
 fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    numbers(d, |got| {
+        format!("expected [from, to], two numbers in rad/s, not {got} of them")
+    })
+    .map(Some)
+}
+
+/// `N` numbers, or the error `wrong` gives for the count found.
+fn numbers<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+    wrong: impl Fn(usize) -> String,
+) -> Result<[f64; N], D::Error> {
     let v: Vec<f64> = Vec::deserialize(d)?;
-    match v[..] {
-        [a, b] => Ok(Some([a, b])),
-        _ => Err(serde::de::Error::custom(format!(
-            "expected [from, to], two numbers in rad/s, not {} of them",
-            v.len()
-        ))),
-    }
+    <[f64; N]>::try_from(v.as_slice()).map_err(|_| serde::de::Error::custom(wrong(v.len())))
 }
 
 impl AnalysisSpec {
@@ -136,12 +138,11 @@ impl AnalysisSpec {
     /// unless the section gives its own count); None without a range.
     pub fn sweep(&self, count: usize) -> Option<Vec<f64>> {
         let [a, b] = self.speed_range?;
-        let n = self.speed_count.unwrap_or(count).max(2);
-        Some(
-            (0..n)
-                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-                .collect(),
-        )
+        Some(crate::units::even_speeds(
+            a,
+            b,
+            self.speed_count.unwrap_or(count),
+        ))
     }
 }
 
