@@ -204,6 +204,38 @@ fn billion_element_request_is_rejected_before_allocation() {
     expect(&text, 6, "more than 200000 elements");
 }
 
+/// A value of the wrong type is reported with the path of its field and the type in words
+/// ("a number", not serde's "f64").
+#[test]
+fn wrong_types_name_their_field() {
+    expect(
+        &GOOD.replace("name = \"B\", od = 0.05", "name = \"B\", od = \"0.05\""),
+        7,
+        "rotors[0].stations[1].od: invalid type: string \"0.05\", expected a number",
+    );
+    expect(
+        &GOOD.replace("width = 0.05 }", "width = true }"),
+        7,
+        "rotors[0].stations[1].disk.width: invalid type: boolean `true`, expected a number",
+    );
+    expect(
+        &GOOD.replace("name = \"b2\"", "name = 2"),
+        16,
+        "bearings[1].name: invalid type: integer `2`, expected a string",
+    );
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxy_typo = 1e6\nkyy = 1e6\n[[bearings]]",
+        ),
+        13,
+        "bearings[0]: unknown field `kxy_typo`",
+    );
+    // Syntax errors have no document to name a field in.
+    let e = fails(&GOOD.replace("kyy = 1e6\n[[bearings]]", "kyy = \n[[bearings]]"));
+    assert!(!e.message.contains("bearings[0]"), "{e}");
+}
+
 #[test]
 fn syntax_errors_unknown_fields_and_wrong_format() {
     expect(
@@ -370,7 +402,6 @@ fn analysis_settings_are_checked() {
         21,
         "analysis.operating: [0, 100] must be [from, to] in rad/s with 0 < from < to",
     );
-    expect(&with("top = 3.0"), 21, "unknown field `top`");
     expect(
         &with("speed_range = [0.0, 500.0, 1000.0]"),
         21,
@@ -386,7 +417,28 @@ fn analysis_settings_are_checked() {
         21,
         "is too narrow to sweep",
     );
-    expect(&with("speed_range = 100.0"), 21, "invalid type");
+    expect(
+        &with("speed_range = 100.0"),
+        21,
+        "analysis.speed_range: invalid type: floating point `100.0`, expected an array",
+    );
+    expect(
+        &with("speed_count = -5"),
+        21,
+        "analysis.speed_count: invalid value: integer `-5`, expected a whole number (0 or more)",
+    );
+    expect(
+        &with("modes = 6.5"),
+        21,
+        "analysis.modes: invalid type: floating point `6.5`, expected a whole number (0 or more)",
+    );
+    expect(&with("top = 3.0"), 21, "analysis: unknown field `top`");
+    // A list of tables where one table belongs: the message says which header to write.
+    expect(
+        &format!("{GOOD}[[analysis]]\nmodes = 6\n"),
+        20,
+        "(`[[analysis]]` starts an entry of a list; one table is `[analysis]`)",
+    );
 
     let text = with(
         "speed_range = [0.0, 500.0]\nspeed_count = 26\nmodes = 6\norders = [1.0, 2.0]\n\

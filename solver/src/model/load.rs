@@ -69,9 +69,118 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
 /// Parses a model document. `file` is only used in messages.
 pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
     toml::from_str::<Document>(text).map_err(|e| {
-        let msg = e.message().trim().to_owned();
-        LoadError::at(file, text, e.span().map(|s| s.start), msg)
+        let offset = e.span().map(|s| s.start);
+        let msg = plain_types(e.message().trim());
+        // The error names the field it is in, as the model checks do (`analysis.modes: …`);
+        // an unknown key names its table (the message names the key); a syntax error, which
+        // leaves no document to look in, names nothing.
+        let mut msg = match offset.and_then(|o| path_at(text, o)) {
+            Some(path) => format!("{path}: {msg}"),
+            None => msg,
+        };
+        if let Some(name) = offset.and_then(|o| list_header(text, o))
+            && msg.contains("invalid type: table")
+        {
+            msg += &format!(" (`[[{name}]]` starts an entry of a list; one table is `[{name}]`)");
+        }
+        LoadError::at(file, text, offset, msg)
     })
+}
+
+/// The name in a `[[name]]` header when the line holding `offset` is one.
+fn list_header(text: &str, offset: usize) -> Option<&str> {
+    let offset = floor_char_boundary(text, offset.min(text.len()));
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?.trim();
+    let inner = line.strip_prefix("[[")?.split("]]").next()?.trim();
+    (!inner.is_empty()).then_some(inner)
+}
+
+/// The serde and Rust words in a type error in the words of the format guide:
+/// `expected usize` → `expected a whole number (0 or more)`, `sequence` → `an array`.
+fn plain_types(msg: &str) -> String {
+    const WORDS: [(&str, &str); 12] = [
+        ("expected usize", "expected a whole number (0 or more)"),
+        ("expected u64", "expected a whole number (0 or more)"),
+        ("expected u32", "expected a whole number (0 or more)"),
+        ("expected u16", "expected a whole number (0 or more)"),
+        ("expected u8", "expected a whole number (0 or more)"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected a sequence", "expected an array"),
+        ("invalid type: sequence", "invalid type: array"),
+        ("invalid type: map", "invalid type: table"),
+    ];
+    let mut out = msg.to_owned();
+    for (from, to) in WORDS {
+        // Whole words only: `expected u8` must not touch `expected u80…`.
+        let mut at = 0;
+        while let Some(i) = out[at..].find(from).map(|i| i + at) {
+            let end = i + from.len();
+            let whole = out[end..]
+                .chars()
+                .next()
+                .is_none_or(|c| !c.is_alphanumeric() && c != '_');
+            if whole {
+                out.replace_range(i..end, to);
+                at = i + to.len();
+            } else {
+                at = end;
+            }
+        }
+    }
+    out
+}
+
+/// The field path (`analysis.speed_count`, `rotors[0].stations[3].od`) of the narrowest key or
+/// value of the file whose span holds the byte `offset`, or None where the file does not parse
+/// as TOML or the offset lies in no field. An offset on a key gives the path of the key's
+/// table: serde reports an unknown field at its key, and its message names the key already.
+fn path_at(text: &str, offset: usize) -> Option<String> {
+    let doc = DeTable::parse(text).ok()?;
+    let mut best: Option<(usize, String)> = None;
+    walk_table(doc.get_ref(), "", offset, &mut best);
+    best.map(|(_, p)| p).filter(|p| !p.is_empty())
+}
+
+type Best = Option<(usize, String)>;
+
+/// Takes `path` as the best so far when `span` holds `offset` and is no wider than the best
+/// (the deeper of two equal spans, visited later, wins).
+fn consider(span: std::ops::Range<usize>, path: &str, offset: usize, best: &mut Best) {
+    let holds = span.contains(&offset) || (span.is_empty() && span.start == offset);
+    if holds && best.as_ref().is_none_or(|(w, _)| span.len() <= *w) {
+        *best = Some((span.len(), path.to_owned()));
+    }
+}
+
+fn walk_table(t: &DeTable, prefix: &str, offset: usize, best: &mut Best) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        // The key itself: the error is about this entry of the table (unknown, or a
+        // header whose body is of the wrong kind), so the path stops at the table.
+        consider(k.span(), prefix, offset, best);
+        walk_value(v, &path, offset, best);
+    }
+}
+
+fn walk_value(v: &toml::Spanned<DeValue>, path: &str, offset: usize, best: &mut Best) {
+    consider(v.span(), path, offset, best);
+    match v.get_ref() {
+        DeValue::Table(t) => walk_table(t, path, offset, best),
+        DeValue::Array(a) => {
+            for (i, e) in a.iter().enumerate() {
+                walk_value(e, &format!("{path}[{i}]"), offset, best);
+            }
+        }
+        _ => {}
+    }
 }
 
 /// Parses and builds a model from text.
