@@ -601,9 +601,17 @@ fn sparse_critical_speeds_agree_with_dense() {
 /// The tracker reports the veering and keeps each curve with its shape: the conical curve goes
 /// on rising past the pedestal frequency and the pedestal curve stays there, where following
 /// the eigenvector from step to step (or the frequency order) would bend each curve onto the
-/// other's path.
+/// other's path. The same at any resolution of the sweep: in fine steps the shapes mix only a
+/// little at each.
 #[test]
 fn veering_pair_is_reported_and_keeps_its_shape() {
+    // (At 400 rpm steps a speed lands mid-veering, where the shape is truly mixed.)
+    for count in [61, 121, 241] {
+        veering_at(count);
+    }
+}
+
+fn veering_at(count: usize) {
     let (_, model, system) = load("pedestal_veering");
     // Pedestal sway with the rotor held still: √((k_spring + k_bearing) / m_housing).
     let wp = ((2e9f64 + 1e8) / 500.0).sqrt();
@@ -611,31 +619,59 @@ fn veering_pair_is_reported_and_keeps_its_shape() {
         modes: 8,
         ..Default::default()
     };
-    let c = campbell(&model, &system, &speeds(12000.0, 61), &opts).unwrap();
+    let c = campbell(&model, &system, &speeds(12000.0, count), &opts).unwrap();
     let last = |cu: &analysis::Curve| cu.points.last().unwrap().wd;
     let pedestal = c
         .curves
         .iter()
         .find(|cu| rel(cu.points[0].wd, wp) < 0.05 && rel(last(cu), wp) < 0.05)
-        .expect("a curve stays at the pedestal frequency");
+        .unwrap_or_else(|| panic!("{count} speeds: no curve stays at the pedestal frequency"));
     let conical = c
         .curves
         .iter()
         .find(|cu| cu.points[0].wd < 0.8 * wp && last(cu) > 1.2 * wp)
-        .expect("a curve rises through the pedestal frequency");
+        .unwrap_or_else(|| panic!("{count} speeds: no curve rises through the pedestal"));
     assert_eq!(conical.points.len(), c.speeds.len());
-    assert!(conical.points[1..].iter().all(|p| p.whirl == Whirl::Fw));
+    let partner = |p: &analysis::CurvePoint| {
+        let q = pedestal.points.iter().find(|q| q.speed == p.speed).unwrap();
+        q.wd
+    };
+    let gap = |p: &analysis::CurvePoint| (p.wd - partner(p)).abs();
+    let narrowest = conical.points.iter().map(gap).fold(f64::INFINITY, f64::min);
+    // The conical curve passes over the pedestal curve once, where the gap between them is
+    // narrowest (mid-veering: the shapes are half and half), not after the veering is over.
+    let passes: Vec<usize> = (0..conical.points.len() - 1)
+        .filter(|&k| {
+            let (p, q) = (&conical.points[k], &conical.points[k + 1]);
+            p.wd < partner(p) && q.wd > partner(q)
+        })
+        .collect();
+    assert_eq!(passes.len(), 1, "{count} speeds: passes at {passes:?}");
+    let k = passes[0];
+    for p in &conical.points[k..=k + 1] {
+        assert!(gap(p) <= 2.0 * narrowest, "{count} speeds: passes at {p:?}");
+    }
+    // Forward whirl all along, but next to that narrowest gap, where the shape is mixed.
+    for p in &conical.points[1..] {
+        assert!(
+            p.whirl == Whirl::Fw || gap(p) <= 2.0 * narrowest,
+            "{count} speeds: {p:?}, narrowest gap {narrowest}"
+        );
+    }
     for w in conical.points.windows(2) {
         assert!(w[1].wd >= w[0].wd, "the conical curve rises: {w:?}");
     }
     let names =
         |e: &&analysis::Event| e.curves.contains(&conical.id) && e.curves.contains(&pedestal.id);
-    assert!(
+    // Reported once, not at every step of it.
+    assert_eq!(
         c.events
             .iter()
             .filter(names)
-            .any(|e| e.kind == EventKind::Veering),
-        "{:?}",
+            .filter(|e| e.kind == EventKind::Veering)
+            .count(),
+        1,
+        "{count} speeds: {:?}",
         c.events
     );
     assert!(

@@ -699,6 +699,8 @@ struct VeerRef {
     m: Sparse,
     partner: usize,
     own: Own,
+    /// Whether the veering has been reported (once while it lasts).
+    reported: bool,
 }
 
 /// The [`Own`] of a few modes, from those of the modes it is made of.
@@ -1035,7 +1037,8 @@ impl<'a> Sweep<'a> {
         let failed: Vec<usize> = (0..a.modes.len())
             .filter(|&i| i < tracked && m[i].is_none())
             .collect();
-        let veer = veering_pairs(&a, &b, &n, &m, tracked);
+        let veer = veering_pairs(&a, &b, &n, &m, tracked, VEER_MIX);
+        let watch = veering_pairs(&a, &b, &n, &m, tracked, VEER_WATCH);
         // Subdivide where tracking fails. Veering (shapes mixing between two close curves) is
         // reported but not subdivided: pairs split only by bearing anisotropy mix at every step,
         // and halving would not resolve them, only multiply the work.
@@ -1054,13 +1057,16 @@ impl<'a> Sweep<'a> {
         // the pair's two modes go to whichever curve's reference they resemble more, so a curve
         // jumps the gap at mid-veering instead of turning into its partner's shape.
         let mut veering_curves: Vec<usize> = Vec::new();
+        let mut report: Vec<Vec<usize>> = Vec::new();
         let close = |i1: usize, i2: usize| {
             let (w1, w2) = (a.modes[i1].wd, a.modes[i2].wd);
             (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2)
         };
-        // A veering lasts while its pair stays close, even at steps where the shapes happen not
-        // to mix much.
-        let mut active = veer.clone();
+        // A pair is watched from the first step where close shapes mix at all, so that a
+        // veering resolved by many small steps (each mixing the shapes a little) is seen as
+        // one resolved by a few large ones; it lasts while its pair stays close, even at
+        // steps where the shapes happen not to mix much.
+        let mut active = watch;
         for (i1, c1) in a.curve.iter().enumerate() {
             let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.partner) else {
                 continue;
@@ -1086,6 +1092,7 @@ impl<'a> Sweep<'a> {
                         m: a.m.clone(),
                         partner,
                         own: own_of(&[&a.modes[i]], &a.m, map.as_deref()),
+                        reported: false,
                     }
                 });
                 veering_curves.push(c);
@@ -1111,9 +1118,20 @@ impl<'a> Sweep<'a> {
                     vec![one(r2, m2, j1), one(r2, m2, j2)],
                 ]
             };
-            if s[0][1] + s[1][0] > s[0][0] + s[1][1] {
+            let exchanged = s[0][1] + s[1][0] > s[0][0] + s[1][1];
+            if exchanged {
                 m[i1] = Some(j2);
                 m[i2] = Some(j1);
+            }
+            // A veering, reported once while it lasts: the shapes mixed much in one step, or
+            // (over many small steps) they have traded places.
+            if (exchanged || veer.contains(&(i1, i2))) && !self.veer_ref[&c1].reported {
+                for c in [c1, c2] {
+                    if let Some(r) = self.veer_ref.get_mut(&c) {
+                        r.reported = true;
+                    }
+                }
+                report.push(vec![c1.min(c2), c1.max(c2)]);
             }
         }
         self.veer_ref.retain(|c, _| veering_curves.contains(c));
@@ -1176,8 +1194,7 @@ impl<'a> Sweep<'a> {
                 }
             }
         }
-        for (i1, i2) in veer {
-            let curves: Vec<usize> = [a.curve[i1], a.curve[i2]].into_iter().flatten().collect();
+        for curves in report {
             self.push_veering(step, curves);
         }
         self.nc2o.push(Nc2oStep {
@@ -1203,14 +1220,26 @@ impl<'a> Sweep<'a> {
 /// Relative frequency band within which two curves whose shapes mix are veering.
 const VEER_BAND: f64 = 0.1;
 
-/// Matched pairs (i1, i2) of tracked modes whose shapes mix (cross NC2O > 0.1) while their
-/// frequencies are within 10 % of each other.
+/// Cross NC2O of one step from which two close curves are watched as a possible veering (their
+/// shapes of that step kept as references). On the pedestal rotor in 50 rpm steps its veering
+/// pair mixes by 10⁻³ a step at 5900 rpm, by 0.014 at the narrowest gap (6300 rpm) and by less
+/// than 10⁻⁴ a thousand rpm either side; no step reaches the 0.1 that alone used to start a
+/// veering, so it went unseen and each curve followed its branch.
+const VEER_WATCH: f64 = 1e-3;
+
+/// Cross NC2O of one step that makes a watched pair a veering at once (it is one also once its
+/// shapes have traded places against the references).
+const VEER_MIX: f64 = 0.1;
+
+/// Matched pairs (i1, i2) of tracked modes whose shapes mix (cross NC2O > `threshold`) while
+/// their frequencies are within 10 % of each other.
 fn veering_pairs(
     a: &Step,
     b: &Step,
     n: &[Vec<f64>],
     m: &[Option<usize>],
     tracked: usize,
+    threshold: f64,
 ) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     for i1 in 0..a.modes.len().min(tracked) {
@@ -1220,7 +1249,7 @@ fn veering_pairs(
             let cross = n[i1][j2].max(n[i2][j1]);
             let (w1, w2) = (b.modes[j1].wd, b.modes[j2].wd);
             let close = (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2);
-            if cross > 0.1 && close {
+            if cross > threshold && close {
                 out.push((i1, i2));
             }
         }
