@@ -426,19 +426,20 @@ pub fn campbell(
     let mut by_x = markers.clone();
     by_x.sort_by(|a, b| b.1.x.total_cmp(&a.1.x));
     for &(m, pt) in &by_x {
-        // A crossing with no synchronous root beside it (a heavily damped mode) in grey.
-        // A crossing with no synchronous root beside it (a heavily damped mode), and an axial
-        // or torsional critical speed (which an unbalance does not excite), in grey.
+        // An axial or torsional critical speed (which an unbalance does not excite) in grey;
+        // a crossing with no synchronous root beside it (a heavily damped mode, no critical
+        // speed at all) in grey too, but dashed and its speed marked approximate.
         let ink = match m {
             Marker::Critical(i) if !axial_or_torsional(sweep.criticals[i].whirl) => Color32::BLACK,
             _ => Color32::from_gray(110),
         };
-        clip.circle_stroke(pt, 5.0, Stroke::new(1.5, ink));
-        let text = p.layout_no_wrap(
-            format!("{:.0} {}", u.from_rad_s(m.at(sweep).1), unit_label(u)),
-            FontId::proportional(11.0),
-            ink,
-        );
+        let approx = matches!(m, Marker::Crossing(_));
+        if approx {
+            dashed_circle(&clip, pt, 5.0, Stroke::new(1.5, ink));
+        } else {
+            clip.circle_stroke(pt, 5.0, Stroke::new(1.5, ink));
+        }
+        let text = p.layout_no_wrap(marker_label(m, sweep, u), FontId::proportional(11.0), ink);
         // Beside the marker, else a row or two further off with a leader line; a label with
         // no room left is shown on hover only.
         if let Some((r, off)) = labels.place_near(pt, text.size(), 3) {
@@ -533,6 +534,34 @@ fn point_tooltip(curve: usize, pt: &CurvePoint, u: SpeedUnit) -> String {
 }
 
 /// The red triangle of an instability onset at `pt`.
+/// A Campbell marker's label: its speed, marked approximate (≈) where it is a crossing with no
+/// synchronous critical speed beside it.
+pub fn marker_label(m: Marker, sweep: &Sweep, u: SpeedUnit) -> String {
+    let approx = if matches!(m, Marker::Crossing(_)) {
+        "≈"
+    } else {
+        ""
+    };
+    format!(
+        "{approx}{:.0} {}",
+        u.from_rad_s(m.at(sweep).1),
+        unit_label(u)
+    )
+}
+
+/// A circle drawn as eight dashes.
+fn dashed_circle(p: &egui::Painter, c: Pos2, r: f32, stroke: Stroke) {
+    let at = |t: f32| c + vec2(t.cos(), t.sin()) * r;
+    let step = std::f32::consts::TAU / 8.0;
+    for k in 0..8 {
+        let t0 = k as f32 * step;
+        let pts: Vec<Pos2> = (0..=3)
+            .map(|j| at(t0 + 0.55 * step * j as f32 / 3.0))
+            .collect();
+        p.add(Shape::line(pts, stroke));
+    }
+}
+
 fn onset_marker(p: &egui::Painter, pt: Pos2) {
     let tri = vec![
         pt + vec2(0.0, -7.0),

@@ -749,11 +749,24 @@ fn every_campbell_marker_sits_on_a_curve_where_it_crosses_its_order_line() {
             gap < 0.02,
             "{m:?} at {speed} rad/s is {gap:.3} off every curve"
         );
-        if let Marker::Critical(i) = *m {
-            let cs = &sweep.criticals[i];
-            assert!(cs.zeta.is_finite());
+        let label = whirl::plots::marker_label(*m, &sweep, whirl_solver::units::SpeedUnit::Rpm);
+        match *m {
+            Marker::Critical(i) => {
+                let cs = &sweep.criticals[i];
+                assert!(cs.zeta.is_finite());
+                assert!(
+                    label.ends_with(" rpm") && !label.starts_with('≈'),
+                    "{label}"
+                );
+            }
+            // No critical speed there, only a curve's crossing: marked approximate.
+            Marker::Crossing(_) => assert!(label.starts_with('≈'), "{label}"),
         }
     }
+    assert!(
+        markers.iter().any(|m| matches!(m, Marker::Crossing(_))),
+        "5.9.5 has heavily damped crossings"
+    );
     // The lightly damped roots are all on the curves (they agree with the crossings to
     // O(ζ²)); what is off them is heavily damped, and there is some on this model.
     let off = off_curve_criticals(&sweep);
