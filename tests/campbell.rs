@@ -480,6 +480,56 @@ fn undamped_critical_speed_map() {
     assert_eq!(map.bearings[0].kxx, vec![1e6]);
 }
 
+/// On the gearbox each shaft's map is that shaft's own: the critical speeds of the modes it
+/// holds, at its own 1X (the output's at 2.5X of the input speed), equal to the map of that
+/// shaft modelled alone on its own bearings; the whole map lists both shafts' together.
+#[test]
+fn undamped_critical_speed_map_of_each_shaft() {
+    let (doc, model, _) = load("two_rotor_gearbox");
+    let ks = [1e6, 1e7, 1e8];
+    let map = analysis::ucs_map(&model, &ks, 3).unwrap();
+    assert_eq!(map.shafts.len(), 2);
+    for (ri, rotor) in doc.rotors.iter().enumerate() {
+        let shaft = &map.shafts[ri];
+        assert_eq!(
+            (shaft.rotor, shaft.name.as_str()),
+            (ri, rotor.name.as_str())
+        );
+        assert_eq!(shaft.order, rotor.speed_ratio);
+        let mut alone = doc.clone();
+        alone.rotors = vec![rotor.clone()];
+        let own: Vec<String> = model
+            .nodes
+            .iter()
+            .filter(|n| n.rotor == Some(ri))
+            .map(|n| n.name.clone())
+            .collect();
+        alone.bearings.retain(|b| own.contains(&b.node));
+        let (m1, _) = from_doc(&alone);
+        let single = analysis::ucs_map(&m1, &ks, 3).unwrap();
+        for (k, (a, b)) in ks
+            .iter()
+            .zip(shaft.critical_speeds.iter().zip(&single.critical_speeds))
+        {
+            assert_eq!(a.len(), 3, "{}: k = {k}", rotor.name);
+            assert_eq!(a.len(), b.len(), "{}: k = {k}", rotor.name);
+            for (x, y) in a.iter().zip(b) {
+                assert!(rel(*x, *y) < 1e-9, "{}: k = {k}: {x} vs {y}", rotor.name);
+            }
+        }
+        assert!(map.bearings.iter().any(|b| b.rotor == ri));
+    }
+    for (i, all) in map.critical_speeds.iter().enumerate() {
+        let mut both: Vec<f64> = map
+            .shafts
+            .iter()
+            .flat_map(|s| s.critical_speeds[i].iter().copied())
+            .collect();
+        both.sort_by(f64::total_cmp);
+        assert_eq!(all, &both);
+    }
+}
+
 /// The rotor–stator scale case at reduced size: sparse and dense agree on a 40-node rotor in a
 /// casing, and a sparse Campbell of a 200-node one tracks every curve through the sweep.
 #[test]

@@ -2852,19 +2852,51 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
         let bearings: Vec<Value> = map
             .bearings
             .iter()
-            .map(|b| json!({"name": b.name, "speeds_rad_s": b.speeds, "kxx": b.kxx, "kyy": b.kyy}))
+            .map(|b| {
+                json!({"name": b.name, "rotor": model.rotors[b.rotor].name,
+                       "speeds_rad_s": b.speeds, "kxx": b.kxx, "kyy": b.kyy})
+            })
             .collect();
-        return Ok(json!({"stiffness_n_m": map.stiffness, "critical_speeds_rad_s": map.critical_speeds, "bearings": bearings}).to_string());
-    }
-    let mut out = String::from(
-        "UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\nk [N/m]        critical speeds [rpm]\n",
-    );
-    for (k, cs) in map.stiffness.iter().zip(&map.critical_speeds) {
-        let list: Vec<String> = cs
+        let shafts: Vec<Value> = map
+            .shafts
             .iter()
-            .map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w)))
+            .map(|s| {
+                json!({"rotor": s.name, "order": s.order,
+                       "critical_speeds_rad_s": s.critical_speeds})
+            })
             .collect();
-        out += &format!("{k:<14.4e} {}\n", list.join("  "));
+        return Ok(json!({"stiffness_n_m": map.stiffness, "critical_speeds_rad_s": map.critical_speeds, "shafts": shafts, "bearings": bearings}).to_string());
+    }
+    let mut out = String::from("UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\n");
+    // One table per shaft where there are several, each at its own 1X.
+    let several = map.shafts.len() > 1;
+    let tables: Vec<(String, &Vec<Vec<f64>>)> = if several {
+        map.shafts
+            .iter()
+            .map(|s| {
+                let head = format!(
+                    "shaft {} (its 1X: {}X of the reference speed)",
+                    s.name,
+                    crate::plots::fmt_tick(s.order)
+                );
+                (head, &s.critical_speeds)
+            })
+            .collect()
+    } else {
+        vec![(String::new(), &map.critical_speeds)]
+    };
+    for (head, table) in tables {
+        if !head.is_empty() {
+            out += &format!("{head}\n");
+        }
+        out += "k [N/m]        critical speeds [rpm]\n";
+        for (k, cs) in map.stiffness.iter().zip(table) {
+            let list: Vec<String> = cs
+                .iter()
+                .map(|w| format!("{:.1}", SpeedUnit::Rpm.from_rad_s(*w)))
+                .collect();
+            out += &format!("{k:<14.4e} {}\n", list.join("  "));
+        }
     }
     Ok(out.trim_end().to_owned())
 }

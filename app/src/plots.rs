@@ -2107,6 +2107,21 @@ pub fn harmonic(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     }
 }
 
+/// One set of lines of the undamped critical speed map: a shaft's (or, with one shaft, the
+/// model's) critical speeds at each stiffness, in its four shades by rank.
+struct UcsSeries<'a> {
+    name: Option<String>,
+    rotor: Option<usize>,
+    table: &'a [Vec<f64>],
+    shade: [Color32; 4],
+}
+
+impl UcsSeries<'_> {
+    fn ranks(&self) -> usize {
+        self.table.iter().map(Vec::len).max().unwrap_or(0)
+    }
+}
+
 /// The undamped critical speed map: the lowest lateral 1X critical speeds against a common
 /// isotropic bearing stiffness (log axis, decades), with each bearing's direct stiffnesses
 /// against speed laid over it (a constant bearing a vertical line, a tabled one its curve):
@@ -2163,29 +2178,64 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             4.0,
         ));
     }
-    // The critical speeds, one line per rank (1st, 2nd, …) where every stiffness has one.
-    let ranks = map.critical_speeds.iter().map(Vec::len).max().unwrap_or(0);
-    let shade = [
-        Color32::from_rgb(30, 60, 150),
-        Color32::from_rgb(40, 110, 190),
-        Color32::from_rgb(70, 150, 210),
-        Color32::from_rgb(110, 180, 225),
+    // The critical speeds, one line per rank (1st, 2nd, …) where every stiffness has one; with
+    // several shafts, each shaft's own (at its own 1X) in its own shades.
+    let shades = [
+        [
+            (30, 60, 150),
+            (40, 110, 190),
+            (70, 150, 210),
+            (110, 180, 225),
+        ],
+        [
+            (110, 30, 30),
+            (170, 60, 50),
+            (205, 100, 80),
+            (225, 145, 120),
+        ],
+        [(40, 40, 40), (90, 90, 90), (130, 130, 130), (165, 165, 165)],
     ];
-    for r in 0..ranks {
-        let pts: Vec<Pos2> = map
-            .stiffness
+    let series: Vec<UcsSeries> = if map.shafts.len() > 1 {
+        map.shafts
             .iter()
-            .zip(&map.critical_speeds)
-            .filter_map(|(&k, cs)| cs.get(r).map(|&w| ax.to_screen(lg(k), unit.from_rad_s(w))))
-            .collect();
-        p.add(Shape::line(pts, Stroke::new(2.0, shade[r % shade.len()])));
+            .enumerate()
+            .map(|(i, s)| UcsSeries {
+                name: Some(format!(
+                    "shaft {} · its 1X ({}X)",
+                    s.name,
+                    fmt_tick(s.order)
+                )),
+                rotor: Some(s.rotor),
+                table: &s.critical_speeds,
+                shade: shades[i % shades.len()].map(|(r, g, b)| Color32::from_rgb(r, g, b)),
+            })
+            .collect()
+    } else {
+        vec![UcsSeries {
+            name: None,
+            rotor: None,
+            table: &map.critical_speeds,
+            shade: shades[0].map(|(r, g, b)| Color32::from_rgb(r, g, b)),
+        }]
+    };
+    for sr in &series {
+        for r in 0..sr.ranks() {
+            let pts: Vec<Pos2> = map
+                .stiffness
+                .iter()
+                .zip(sr.table)
+                .filter_map(|(&k, cs)| cs.get(r).map(|&w| ax.to_screen(lg(k), unit.from_rad_s(w))))
+                .collect();
+            p.add(Shape::line(pts, Stroke::new(2.0, sr.shade[r % 4])));
+        }
     }
-    // Where a critical speed lies at stiffness k (log-linear between the map's stiffnesses).
-    let at_k = |r: usize, k: f64| -> Option<f64> {
+    // Where a series' critical speed lies at stiffness k (log-linear between the map's
+    // stiffnesses).
+    let at_k = |table: &[Vec<f64>], r: usize, k: f64| -> Option<f64> {
         let x = lg(k);
         map.stiffness
             .windows(2)
-            .zip(map.critical_speeds.windows(2))
+            .zip(table.windows(2))
             .find_map(|(ks, cs)| {
                 let (a, b) = (lg(ks[0]), lg(ks[1]));
                 let (&wa, &wb) = (cs[0].get(r)?, cs[1].get(r)?);
@@ -2221,14 +2271,20 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             } else {
                 p.add(Shape::line(pts, Stroke::new(1.5, c)));
             }
-            // A constant bearing: its crossings of the critical-speed lines, circled.
+            // A constant bearing: its crossings of its own shaft's critical-speed lines,
+            // circled.
             if b.speeds.len() <= 1
                 && let Some(&k) = ks.first()
             {
-                for r in 0..ranks {
-                    if let Some(w) = at_k(r, k) {
-                        let pt = ax.to_screen(lg(k), unit.from_rad_s(w));
-                        p.circle_stroke(pt, 4.5, Stroke::new(1.5, Color32::from_gray(20)));
+                for sr in series
+                    .iter()
+                    .filter(|sr| sr.rotor.is_none_or(|r| r == b.rotor))
+                {
+                    for r in 0..sr.ranks() {
+                        if let Some(w) = at_k(sr.table, r, k) {
+                            let pt = ax.to_screen(lg(k), unit.from_rad_s(w));
+                            p.circle_stroke(pt, 4.5, Stroke::new(1.5, Color32::from_gray(20)));
+                        }
                     }
                 }
             }
@@ -2245,9 +2301,14 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         };
         names.push((what, c));
     }
-    // Key: the bearings in their colours, top left (k_yy dashed where it differs from k_xx).
+    // Key: the shafts (where several) and the bearings in their colours, top left (k_yy dashed
+    // where it differs from k_xx).
+    let shafts_key = series
+        .iter()
+        .filter_map(|sr| sr.name.clone().map(|n| (n, sr.shade[0])));
+    let names: Vec<(String, Color32)> = shafts_key.chain(names).collect();
     let mut y = ax.rect.top() + 6.0;
-    for (name, c) in names.iter().take(6) {
+    for (name, c) in names.iter().take(8) {
         p.text(
             pos2(ax.rect.left() + 8.0, y),
             Align2::LEFT_TOP,
@@ -2270,14 +2331,23 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
                     .total_cmp(&(lg(map.stiffness[b]) - lk).abs())
             })
             .unwrap_or(0);
-        let list: Vec<String> = map.critical_speeds[i]
+        let lists: Vec<String> = series
             .iter()
-            .map(|&c| format!("{:.0}", unit.from_rad_s(c)))
+            .map(|sr| {
+                let list: Vec<String> = sr.table[i]
+                    .iter()
+                    .map(|&c| format!("{:.0}", unit.from_rad_s(c)))
+                    .collect();
+                match &sr.name {
+                    Some(n) => format!("{n}: {}", list.join(", ")),
+                    None => list.join(", "),
+                }
+            })
             .collect();
         let tip = format!(
-            "k = {k:.3e} N/m, {w:.0} {u}\nat k = {:.3e} N/m: {} {u}",
+            "k = {k:.3e} N/m, {w:.0} {u}\nat k = {:.3e} N/m ({u}): {}",
             map.stiffness[i],
-            list.join(", "),
+            lists.join("\n"),
             u = unit_label(unit)
         );
         response.on_hover_text_at_pointer(tip);

@@ -278,6 +278,30 @@ fn critical_and_ucs_json() {
     ]);
     let cs = v["critical_speeds_rad_s"].as_array().unwrap();
     assert!((cs[1][0].as_f64().unwrap() - (1e6f64 / 10.0).sqrt()).abs() < 1e-6);
+    // A gearbox: each shaft's own map, at its own 1X, and each bearing's shaft.
+    let v = json(&[
+        "ucs",
+        "assets/models/two_rotor_gearbox.toml",
+        "--stiffness",
+        "1e6:1e8:3",
+        "--json",
+    ]);
+    let shafts = v["shafts"].as_array().unwrap();
+    let named: Vec<(&str, f64)> = shafts
+        .iter()
+        .map(|s| (s["rotor"].as_str().unwrap(), s["order"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(named, [("input", 1.0), ("output", 2.5)]);
+    for s in shafts {
+        assert_eq!(s["critical_speeds_rad_s"].as_array().unwrap().len(), 3);
+    }
+    let rotors: Vec<&str> = v["bearings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["rotor"].as_str().unwrap())
+        .collect();
+    assert_eq!(rotors, ["input", "input", "output", "output"]);
 }
 
 #[test]

@@ -547,10 +547,29 @@ pub fn critical_speeds_with(
 pub struct UcsMap {
     /// Bearing stiffness values, N/m.
     pub stiffness: Vec<f64>,
-    /// For each stiffness, the lowest 1X critical speeds, rad/s.
+    /// For each stiffness, the lowest 1X critical speeds of every shaft together (each shaft's
+    /// own, [`UcsShaft`]), in increasing order, rad/s (reference speed).
     pub critical_speeds: Vec<Vec<f64>>,
+    /// The same for each shaft alone.
+    #[serde(default)]
+    pub shafts: Vec<UcsShaft>,
     /// The real bearings' direct stiffnesses against speed, for overlay.
     pub bearings: Vec<BearingCurve>,
+}
+
+/// One shaft's part of an undamped critical speed map: the critical speeds of the modes that
+/// shaft holds most of the energy of, at its own 1X (order |speed ratio| of the reference
+/// speed: an unbalance on that shaft excites no other order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UcsShaft {
+    /// Rotor index.
+    pub rotor: usize,
+    /// Rotor name.
+    pub name: String,
+    /// The shaft's 1X as an order of the reference speed.
+    pub order: f64,
+    /// For each stiffness, the shaft's lowest 1X critical speeds, rad/s (reference speed).
+    pub critical_speeds: Vec<Vec<f64>>,
 }
 
 /// A bearing's direct stiffness against rotor speed.
@@ -558,6 +577,9 @@ pub struct UcsMap {
 pub struct BearingCurve {
     /// Bearing name.
     pub name: String,
+    /// Index of the rotor it carries.
+    #[serde(default)]
+    pub rotor: usize,
     /// Reference speeds, rad/s (one point, speed 0, for a constant bearing).
     pub speeds: Vec<f64>,
     /// k_xx at those speeds, N/m.
@@ -568,7 +590,10 @@ pub struct BearingCurve {
 
 /// The undamped critical speed map: every bearing replaced by an isotropic spring of stiffness
 /// k (no cross-coupling, no damping), all other damping removed, and the lowest `count`
-/// forward and backward 1X critical speeds found for each k.
+/// forward and backward 1X critical speeds of each shaft found for each k. With several shafts
+/// each mode goes to the shaft holding most of its energy and is taken at that shaft's own 1X
+/// (on a gearbox the output shaft's at 2.5X); a mode mostly in the stator, or in a shaft at
+/// rest or at a speed offset, is left out. A single shaft keeps every lateral mode.
 pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMap, SolveError> {
     let mut undamped = model.clone();
     for r in &mut undamped.rotors {
@@ -580,7 +605,24 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
     for s in &mut undamped.springs {
         s.c = [0.0; 6];
     }
+    let single = model.rotors.len() == 1;
+    let shafts: Vec<(usize, f64)> = model
+        .rotors
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| {
+            let o = r.speed_ratio.abs();
+            (r.speed_offset == 0.0 && o.is_finite() && o > 0.0 && o <= MAX_ORDER).then_some((i, o))
+        })
+        .collect();
+    let mut orders: Vec<f64> = Vec::new();
+    for &(_, o) in &shafts {
+        if !orders.contains(&o) {
+            orders.push(o);
+        }
+    }
     let mut critical = Vec::with_capacity(stiffness.len());
+    let mut per_shaft: Vec<Vec<Vec<f64>>> = vec![Vec::with_capacity(stiffness.len()); shafts.len()];
     for &k in stiffness {
         let mut m = undamped.clone();
         for b in &mut m.bearings {
@@ -596,15 +638,26 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
             b.rows = vec![crate::model::BearingCoefs(row)];
         }
         let system = System::assemble(&m);
-        let cs = critical_speeds(&m, &system, &[1.0], f64::INFINITY)?;
-        let mut v: Vec<f64> = cs
-            .iter()
-            .filter(|c| c.whirl.is_lateral())
-            .map(|c| c.speed)
-            .collect();
-        v.sort_by(f64::total_cmp);
-        v.truncate(count);
-        critical.push(v);
+        let cs = if orders.is_empty() {
+            Vec::new()
+        } else {
+            critical_speeds(&m, &system, &orders, f64::INFINITY)?
+        };
+        let mut all = Vec::new();
+        for (&(r, o), out) in shafts.iter().zip(per_shaft.iter_mut()) {
+            let mut v: Vec<f64> = cs
+                .iter()
+                .filter(|c| c.whirl.is_lateral() && c.order == o)
+                .filter(|c| single || c.rotor == Some(r))
+                .map(|c| c.speed)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.truncate(count);
+            all.extend_from_slice(&v);
+            out.push(v);
+        }
+        all.sort_by(f64::total_cmp);
+        critical.push(all);
     }
     let bearings = model
         .bearings
@@ -624,15 +677,27 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
             };
             BearingCurve {
                 name: b.name.clone(),
+                rotor: b.rotor,
                 speeds,
                 kxx: b.rows.iter().map(|r| r.0[0]).collect(),
                 kyy: b.rows.iter().map(|r| r.0[3]).collect(),
             }
         })
         .collect();
+    let shafts = shafts
+        .iter()
+        .zip(per_shaft)
+        .map(|(&(r, order), critical_speeds)| UcsShaft {
+            rotor: r,
+            name: model.rotors[r].name.clone(),
+            order,
+            critical_speeds,
+        })
+        .collect();
     Ok(UcsMap {
         stiffness: stiffness.to_vec(),
         critical_speeds: critical,
+        shafts,
         bearings,
     })
 }

@@ -16,7 +16,7 @@ pub use campbell::{
     unstable_from_start, unstable_ranges,
 };
 pub use critical::{
-    AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, MAX_ORDER, UcsMap,
+    AUTO_SPARSE_DOFS, BearingCurve, CriticalOptions, CriticalSpeed, MAX_ORDER, UcsMap, UcsShaft,
     critical_speeds, critical_speeds_with, shaft_orders, ucs_map,
 };
 pub use modes::{
