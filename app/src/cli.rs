@@ -2435,23 +2435,58 @@ fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
         "uy [mm]",
         "uz [mm]"
     );
-    for (n, d) in model.nodes.iter().zip(&r.displacement) {
+    // Rotor by rotor (each along its stations), then the stator; a rounding residue prints as
+    // 0, not -0.
+    let mm = |v: f64| {
+        let v = v * 1e3;
+        if v.abs() < 5e-6 { 0.0 } else { v }
+    };
+    let mut order: Vec<usize> = (0..model.nodes.len()).collect();
+    order.sort_by_key(|&i| model.nodes[i].rotor.unwrap_or(usize::MAX));
+    for &i in &order {
+        let (n, d) = (&model.nodes[i], &r.displacement[i]);
         out += &format!(
             "{:<16} {:>12.5} {:>12.5} {:>12.5}\n",
             n.name,
-            d[0] * 1e3,
-            d[1] * 1e3,
-            d[2] * 1e3
+            mm(d[0]),
+            mm(d[1]),
+            mm(d[2])
         );
+    }
+    // Each rotor's largest lateral deflection (the sag an engineer checks against clearances).
+    for (ri, rot) in model.rotors.iter().enumerate() {
+        let largest = order
+            .iter()
+            .filter(|&&i| model.nodes[i].rotor == Some(ri))
+            .map(|&i| {
+                // Off the spin axis e: |d − (d·e)e|.
+                let (d, e) = (r.displacement[i], rot.frame.e);
+                let along = d[0] * e[0] + d[1] * e[1] + d[2] * e[2];
+                let off: f64 = (0..3).map(|k| (d[k] - along * e[k]).powi(2)).sum();
+                (i, off.sqrt())
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, v)) = largest {
+            out += &format!(
+                "largest lateral deflection: {:.5} mm at {} (rotor \"{}\")\n",
+                mm(v),
+                model.nodes[i].name,
+                rot.name
+            );
+        }
     }
     out += &format!(
         "\nBEARING REACTIONS (force on the rotor)\n{:<16} {:>12} {:>12} {:>12}\n",
         "bearing", "Fx [N]", "Fy [N]", "Fz [N]"
     );
+    let newton = |v: f64| if v.abs() < 5e-4 { 0.0 } else { v };
     for b in &r.reactions {
         out += &format!(
             "{:<16} {:>12.3} {:>12.3} {:>12.3}\n",
-            b.name, b.force[0], b.force[1], b.force[2]
+            b.name,
+            newton(b.force[0]),
+            newton(b.force[1]),
+            newton(b.force[2])
         );
     }
     Ok(out.trim_end().to_owned())

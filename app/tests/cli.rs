@@ -181,6 +181,32 @@ fn static_reports_reactions() {
         "format = \"whirl/1\"\n[[rotors]]\nname = \"r\"\nmaterial = \"steel\"\nstations = [{ z = 0.0, od = 0.05 }, { z = 1.0 }]\n",
     )
     .unwrap();
+    // The text: each rotor's largest sag, here m·g/k = 10 · 9.81 / 10⁶ m, and no "-0" left by
+    // rounding.
+    let o = whirl(&["static", "assets/models/jeffcott.toml"]);
+    let text = stdout(&o);
+    let sag = 10.0 * 9.81 / 1e6 * 1e3;
+    assert!(
+        text.contains(&format!(
+            "largest lateral deflection: {sag:.5} mm at disk (rotor \"jeffcott\")"
+        )),
+        "{text}"
+    );
+    assert!(
+        !text.contains("-0.000 ") && !text.ends_with("-0.000"),
+        "{text}"
+    );
+    // Rotor nodes first (along the rotor), then the stator's.
+    let o = whirl(&["static", "assets/models/flexible_pedestals.toml"]);
+    let text = stdout(&o);
+    let rows: Vec<&str> = text
+        .lines()
+        .skip(2)
+        .take_while(|l| !l.is_empty() && !l.starts_with("largest"))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(rows.first(), Some(&"B1"), "{text}");
+    assert_eq!(rows.last(), Some(&"housing.R"), "{text}");
     let o = whirl(&["static", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("floating.toml") && stderr(&o).contains("nothing supports"));
