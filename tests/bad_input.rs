@@ -231,6 +231,31 @@ fn wrong_types_name_their_field() {
         13,
         "bearings[0]: unknown field `kxy_typo`",
     );
+    expect(
+        &GOOD.replace("width = 0.05 }", "width = 0.05, o.d = 1 }"),
+        7,
+        "rotors[0].stations[1].disk: unknown field `o`",
+    );
+    expect(
+        &GOOD.replace("disk = { od = 0.3, id = 0.05, width = 0.05 }", "disk = 5"),
+        7,
+        "rotors[0].stations[1].disk: invalid type: integer `5`, expected a table",
+    );
+    expect(
+        &format!("{GOOD}[materials.\"my.steel\"]\nE = \"x\"\n"),
+        21,
+        "materials.\"my.steel\".E: invalid type: string \"x\", expected a number",
+    );
+    // The document's own missing field is no table's, even where the file starts with one.
+    let e = fails(&GOOD.replace("format = \"whirl/1\"\n", ""));
+    assert_eq!(e.message, "missing field `format`", "{e}");
+    // One table where a list belongs.
+    let e = fails("format = \"whirl/1\"\n[rotors]\nname = \"r\"\n");
+    assert!(
+        e.message
+            .ends_with("(`rotors` is a list of tables: write `[[rotors]]`)"),
+        "{e}"
+    );
     // Syntax errors have no document to name a field in.
     let e = fails(&GOOD.replace("kyy = 1e6\n[[bearings]]", "kyy = \n[[bearings]]"));
     assert!(!e.message.contains("bearings[0]"), "{e}");
@@ -437,7 +462,7 @@ fn analysis_settings_are_checked() {
     expect(
         &format!("{GOOD}[[analysis]]\nmodes = 6\n"),
         20,
-        "(`[[analysis]]` starts an entry of a list; one table is `[analysis]`)",
+        "(`[[analysis]]` starts an entry of a list; `analysis` is one table: write `[analysis]`)",
     );
 
     let text = with(

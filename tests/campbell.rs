@@ -656,7 +656,7 @@ fn sparse_critical_speeds_agree_with_dense() {
 #[test]
 fn veering_pair_is_reported_and_keeps_its_shape() {
     // (At 400 rpm steps a speed lands mid-veering, where the shape is truly mixed.)
-    for count in [61, 121, 241] {
+    for count in [61, 121, 241, 601] {
         veering_at(count);
     }
 }
@@ -734,6 +734,53 @@ fn veering_at(count: usize) {
     for p in &conical.points {
         let q = pedestal.points.iter().find(|q| q.speed == p.speed).unwrap();
         assert!((p.wd - q.wd).abs() > 0.01 * wp, "{p:?} vs {q:?}");
+    }
+}
+
+/// Every reversal of two curves' frequency order from one step to the next is an event of
+/// that step: a crossing (switched) or a veering. Close curves whose shapes mix a little and
+/// cross (two backward curves of 5.9.5 near 19 000 rpm, the Zu & Ji rotor's) were watched as
+/// a possible veering and their crossing went unreported.
+#[test]
+fn every_reversal_of_frequency_order_is_an_event() {
+    for name in ["friswell_5_9_5", "zu_ji_cubic"] {
+        let (_, model, system) = load(name);
+        let opts = CampbellOptions {
+            modes: 16,
+            ..Default::default()
+        };
+        let c = campbell(&model, &system, &speeds(20000.0, 41), &opts).unwrap();
+        let at = |cu: &analysis::Curve, step: usize| {
+            cu.points.iter().find(|p| p.step == step).map(|p| p.wd)
+        };
+        let mut reversals = 0;
+        for step in 1..c.speeds.len() {
+            for (x, p) in c.curves.iter().enumerate() {
+                for q in &c.curves[x + 1..] {
+                    let (Some(p0), Some(p1), Some(q0), Some(q1)) =
+                        (at(p, step - 1), at(p, step), at(q, step - 1), at(q, step))
+                    else {
+                        continue;
+                    };
+                    let apart = |a: f64, b: f64| (a - b).abs() > 1e-7 * (a + b);
+                    if !(apart(p0, q0) && apart(p1, q1)) || (p0 < q0) == (p1 < q1) {
+                        continue;
+                    }
+                    reversals += 1;
+                    assert!(
+                        c.events.iter().any(|e| e.step == step
+                            && matches!(e.kind, EventKind::Switched | EventKind::Veering)
+                            && e.curves.contains(&p.id)
+                            && e.curves.contains(&q.id)),
+                        "{name}: curves {} and {} reverse at step {step} with no event: {:?}",
+                        p.id,
+                        q.id,
+                        c.events
+                    );
+                }
+            }
+        }
+        assert!(reversals > 0, "{name}: no crossing to check");
     }
 }
 

@@ -533,7 +533,6 @@ fn point_tooltip(curve: usize, pt: &CurvePoint, u: SpeedUnit) -> String {
     )
 }
 
-/// The red triangle of an instability onset at `pt`.
 /// A Campbell marker's label: its speed, marked approximate (≈) where it is a crossing with no
 /// synchronous critical speed beside it.
 pub fn marker_label(m: Marker, sweep: &Sweep, u: SpeedUnit) -> String {
@@ -562,6 +561,7 @@ fn dashed_circle(p: &egui::Painter, c: Pos2, r: f32, stroke: Stroke) {
     }
 }
 
+/// The red triangle of an instability onset at `pt`.
 fn onset_marker(p: &egui::Painter, pt: Pos2) {
     let tri = vec![
         pt + vec2(0.0, -7.0),
@@ -673,9 +673,16 @@ fn crossing_tooltip(sweep: &Sweep, k: usize, u: SpeedUnit) -> String {
             })
         })
         .map_or(f64::NAN, |p| p.zeta);
+    // A lightly damped mode's root lies within O(ζ²) of its crossing: where none was found, it
+    // was not among the critical speeds computed (the lowest of each order), not damped away.
+    let why = if zeta.abs() > 0.1 {
+        "heavily damped"
+    } else {
+        "not among the critical speeds computed"
+    };
     format!(
-        "curve {} · {} crosses {}X at {:.2} {}\nζ ≈ {} there: heavily damped, no synchronous \
-         critical speed within {:.0} %",
+        "curve {} · {} crosses {}X at {:.2} {}\nζ ≈ {} there: {why}, no synchronous critical \
+         speed within {:.0} %",
         x.curve,
         x.whirl,
         fmt_tick(x.order),

@@ -684,6 +684,10 @@ struct Sweep<'a> {
     cache: SparseCache,
     /// Per curve in a veering: its mode from before the veering began.
     veer_ref: std::collections::HashMap<usize, VeerRef>,
+    /// Per pair of close curves (lower id first), since they came close: how far their shapes
+    /// have turned into each other, Σ√(cross NC2O) over the steps, in radians, and the widest
+    /// gap between their frequencies, rad/s.
+    mixing: std::collections::HashMap<(usize, usize), (f64, f64)>,
     /// Where set, what a later segment of a split sweep keeps for a replay of its tracking
     /// (its steps then keep their vectors too).
     record: Option<Replay>,
@@ -701,6 +705,9 @@ struct VeerRef {
     own: Own,
     /// Whether the veering has been reported (once while it lasts).
     reported: bool,
+    /// Whether the pair's shapes mixed by more than [`VEER_MIX`] in one step (a veering
+    /// resolved by few steps).
+    sharp: bool,
 }
 
 /// The [`Own`] of a few modes, from those of the modes it is made of.
@@ -804,6 +811,7 @@ impl<'a> Sweep<'a> {
             solved: Default::default(),
             cache: SparseCache::default(),
             veer_ref: Default::default(),
+            mixing: Default::default(),
             record: None,
             memo: Default::default(),
         }
@@ -953,6 +961,7 @@ impl<'a> Sweep<'a> {
             return false;
         };
         self.veer_ref.is_empty()
+            && self.mixing.is_empty()
             && joint.modes.len() == first.modes.len()
             && joint.curve.iter().all(Option::is_some)
     }
@@ -1008,6 +1017,14 @@ impl<'a> Sweep<'a> {
                 matrix: n.matrix,
             });
         }
+        self.mixing = next
+            .mixing
+            .into_iter()
+            .map(|((c1, c2), v)| {
+                let (x, y) = (id(c1), id(c2));
+                ((x.min(y), x.max(y)), v)
+            })
+            .collect();
         self.veer_ref = next
             .veer_ref
             .into_iter()
@@ -1038,7 +1055,6 @@ impl<'a> Sweep<'a> {
             .filter(|&i| i < tracked && m[i].is_none())
             .collect();
         let veer = veering_pairs(&a, &b, &n, &m, tracked, VEER_MIX);
-        let watch = veering_pairs(&a, &b, &n, &m, tracked, VEER_WATCH);
         // Subdivide where tracking fails. Veering (shapes mixing between two close curves) is
         // reported but not subdivided: pairs split only by bearing anisotropy mix at every step,
         // and halving would not resolve them, only multiply the work.
@@ -1062,11 +1078,53 @@ impl<'a> Sweep<'a> {
             let (w1, w2) = (a.modes[i1].wd, a.modes[i2].wd);
             (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2)
         };
-        // A pair is watched from the first step where close shapes mix at all, so that a
-        // veering resolved by many small steps (each mixing the shapes a little) is seen as
-        // one resolved by a few large ones; it lasts while its pair stays close, even at
-        // steps where the shapes happen not to mix much.
-        let mut active = watch;
+        // A close pair is watched once its shapes have turned into each other by
+        // VEER_WATCH_ANGLE since they came close: summed over the steps as angles (√ of the
+        // cross NC2O), which a veering reaches at the same speed whatever the step (N steps
+        // of a turn θ mix by about (θ/N)² each). It lasts while its pair stays close, even at
+        // steps where the shapes happen not to mix much. A curve already watched with
+        // another partner is not watched again.
+        let mut still = std::collections::HashMap::new();
+        let mut active: Vec<(usize, usize)> = veer.clone();
+        let top = a.modes.len().min(tracked);
+        for i1 in 0..top {
+            let (Some(j1), Some(c1)) = (m[i1], a.curve[i1]) else {
+                continue;
+            };
+            for i2 in i1 + 1..top {
+                let (Some(j2), Some(c2)) = (m[i2], a.curve[i2]) else {
+                    continue;
+                };
+                let (w1, w2) = (b.modes[j1].wd, b.modes[j2].wd);
+                if (w1 - w2).abs() >= VEER_BAND * 0.5 * (w1 + w2) {
+                    continue;
+                }
+                let key = (c1.min(c2), c1.max(c2));
+                let cross = n[i1][j2].max(n[i2][j1]);
+                let (before, widest) = self.mixing.get(&key).copied().unwrap_or((0.0, 0.0));
+                let turned = before
+                    + if cross > VEER_NOISE {
+                        cross.sqrt()
+                    } else {
+                        0.0
+                    };
+                if turned > 0.0 {
+                    still.insert(key, (turned, widest.max((w1 - w2).abs())));
+                }
+                let free = |c: usize, other: usize| {
+                    self.veer_ref.get(&c).is_none_or(|r| r.partner == other)
+                };
+                if turned > VEER_WATCH_ANGLE
+                    && free(c1, c2)
+                    && free(c2, c1)
+                    && !active.contains(&(i1, i2))
+                {
+                    active.push((i1, i2));
+                }
+            }
+        }
+        self.mixing = still;
+        let mut veering_now: Vec<(usize, usize)> = Vec::new();
         for (i1, c1) in a.curve.iter().enumerate() {
             let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.partner) else {
                 continue;
@@ -1083,8 +1141,9 @@ impl<'a> Sweep<'a> {
             else {
                 continue;
             };
+            let sharp_now = veer.contains(&(i1, i2));
             for (c, i, partner) in [(c1, i1, c2), (c2, i2, c1)] {
-                self.veer_ref.entry(c).or_insert_with(|| {
+                let r = self.veer_ref.entry(c).or_insert_with(|| {
                     let n = a.modes[i].right.len() / 2;
                     let map = block_map(&self.system.blocks, n);
                     VeerRef {
@@ -1093,8 +1152,10 @@ impl<'a> Sweep<'a> {
                         partner,
                         own: own_of(&[&a.modes[i]], &a.m, map.as_deref()),
                         reported: false,
+                        sharp: false,
                     }
                 });
+                r.sharp |= sharp_now;
                 veering_curves.push(c);
             }
             let (v1, v2) = (&self.veer_ref[&c1], &self.veer_ref[&c2]);
@@ -1118,20 +1179,39 @@ impl<'a> Sweep<'a> {
                     vec![one(r2, m2, j1), one(r2, m2, j2)],
                 ]
             };
-            let exchanged = s[0][1] + s[1][0] > s[0][0] + s[1][1];
+            // A pair watched over many steps trades places only where the curves have come
+            // nearer than they were since they came close (two modes veering rotate into each
+            // other as their gap closes: the shapes are half and half at the narrowest gap).
+            // Close curves whose shapes drift into each other at a steady gap (two of the
+            // output shaft's modes on the gearbox, 5 % apart from 9000 to 12 000 rpm) keep
+            // their own branches.
+            let narrowed = {
+                let (v1, v2) = (&self.veer_ref[&c1], &self.veer_ref[&c2]);
+                let gap_b = (b.modes[j1].wd - b.modes[j2].wd).abs();
+                let widest = self
+                    .mixing
+                    .get(&(c1.min(c2), c1.max(c2)))
+                    .map_or(gap_b, |m| m.1);
+                v1.sharp || v2.sharp || gap_b <= VEER_NARROW * widest
+            };
+            let exchanged = narrowed && s[0][1] + s[1][0] > s[0][0] + s[1][1];
             if exchanged {
                 m[i1] = Some(j2);
                 m[i2] = Some(j1);
             }
             // A veering, reported once while it lasts: the shapes mixed much in one step, or
             // (over many small steps) they have traded places.
-            if (exchanged || veer.contains(&(i1, i2))) && !self.veer_ref[&c1].reported {
+            let reported = self.veer_ref[&c1].reported || self.veer_ref[&c2].reported;
+            if (exchanged || veer.contains(&(i1, i2))) && !reported {
                 for c in [c1, c2] {
                     if let Some(r) = self.veer_ref.get_mut(&c) {
                         r.reported = true;
                     }
                 }
                 report.push(vec![c1.min(c2), c1.max(c2)]);
+            }
+            if reported || exchanged || veer.contains(&(i1, i2)) {
+                veering_now.push((i1, i2));
             }
         }
         self.veer_ref.retain(|c, _| veering_curves.contains(c));
@@ -1184,7 +1264,9 @@ impl<'a> Sweep<'a> {
                     b.modes[j2].wd,
                 );
                 let reversed = apart(wa1, wa2) && apart(wb1, wb2) && (wa1 < wa2) != (wb1 < wb2);
-                let veering = active.contains(&(i1.min(i2), i1.max(i2)));
+                // A reversal inside a veering is the veering's, not a crossing; a watched pair
+                // whose shapes have not traded places crosses.
+                let veering = veering_now.contains(&(i1.min(i2), i1.max(i2)));
                 if reversed && !veering && (i1 < tracked || i2 < tracked) {
                     self.events.push(Event {
                         step,
@@ -1220,12 +1302,26 @@ impl<'a> Sweep<'a> {
 /// Relative frequency band within which two curves whose shapes mix are veering.
 const VEER_BAND: f64 = 0.1;
 
-/// Cross NC2O of one step from which two close curves are watched as a possible veering (their
-/// shapes of that step kept as references). On the pedestal rotor in 50 rpm steps its veering
-/// pair mixes by 10⁻³ a step at 5900 rpm, by 0.014 at the narrowest gap (6300 rpm) and by less
-/// than 10⁻⁴ a thousand rpm either side; no step reaches the 0.1 that alone used to start a
-/// veering, so it went unseen and each curve followed its branch.
-const VEER_WATCH: f64 = 1e-3;
+/// How far (radians, [`Sweep::mixing`]) the shapes of two close curves must have turned into
+/// each other for the pair to be watched as a possible veering (their shapes of that step kept
+/// as references). On the pedestal rotor in 50 rpm steps the veering pair mixes by 10⁻³ a step
+/// at 5900 rpm and by 0.014 at the narrowest gap (6300 rpm); no step reaches the 0.1 that alone
+/// used to start a veering, so it went unseen and each curve followed its branch. A turn of
+/// 0.05 rad leaves the references within 0.25 % of the shapes before.
+const VEER_WATCH_ANGLE: f64 = 0.05;
+
+/// How much nearer than at their widest since they came close (within [`VEER_BAND`]) two
+/// watched curves must have come for their shapes to trade places. On the flexible-pedestal
+/// rotor a forward and a backward curve come within the band 35 rad/s apart and veer at
+/// 17.4 rad/s (0.50 of it), at 18 000 rpm.
+const VEER_NARROW: f64 = 0.7;
+
+/// Cross NC2O below which a step adds nothing to a pair's turn (10⁻³ rad): rounding, and the
+/// slow drift of close curves' shapes (on the 340-DOF benchmark rotor, pairs that would keep a
+/// split sweep from joining its segments without a replay). A veering turns its pair faster
+/// near its narrowest gap: on the pedestal rotor in 2001 steps to 12 000 rpm it is still seen,
+/// and the curves pass each other at 1.08 times the narrowest gap.
+const VEER_NOISE: f64 = 1e-6;
 
 /// Cross NC2O of one step that makes a watched pair a veering at once (it is one also once its
 /// shapes have traded places against the references).

@@ -74,32 +74,62 @@ pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
         // The error names the field it is in, as the model checks do (`analysis.modes: …`);
         // an unknown key names its table (the message names the key); a syntax error, which
         // leaves no document to look in, names nothing.
-        let mut msg = match offset.and_then(|o| path_at(text, o)) {
+        // The document's own missing field (`format`) is no table's.
+        let path = offset
+            .filter(|_| !msg.starts_with("missing field `format`"))
+            .and_then(|o| path_at(text, o));
+        let mut msg = match path {
             Some(path) => format!("{path}: {msg}"),
             None => msg,
         };
-        if let Some(name) = offset.and_then(|o| list_header(text, o))
-            && msg.contains("invalid type: table")
-        {
-            msg += &format!(" (`[[{name}]]` starts an entry of a list; one table is `[{name}]`)");
+        // A list written as one table or one table as a list: which header to write.
+        match offset.and_then(|o| header_at(text, o)) {
+            Some((name, true)) if SINGLE_TABLES.contains(&name) => {
+                msg += &format!(
+                    " (`[[{name}]]` starts an entry of a list; `{name}` is one table: write \
+                     `[{name}]`)"
+                );
+            }
+            Some((name, false)) if LISTS.contains(&name) && msg.contains("invalid type: table") => {
+                msg += &format!(" (`{name}` is a list of tables: write `[[{name}]]`)");
+            }
+            _ => {}
         }
         LoadError::at(file, text, offset, msg)
     })
 }
 
-/// The name in a `[[name]]` header when the line holding `offset` is one.
-fn list_header(text: &str, offset: usize) -> Option<&str> {
+/// The top-level keys of the format that are one table each, and those that are lists of
+/// tables.
+const SINGLE_TABLES: [&str; 3] = ["analysis", "stator", "materials"];
+const LISTS: [&str; 7] = [
+    "nodes",
+    "rotors",
+    "bearings",
+    "unbalances",
+    "rubs",
+    "squeeze_films",
+    "cracks",
+];
+
+/// The name in a `[[name]]` (true) or `[name]` (false) header when the line holding `offset`
+/// is one.
+fn header_at(text: &str, offset: usize) -> Option<(&str, bool)> {
     let offset = floor_char_boundary(text, offset.min(text.len()));
     let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
     let line = text[start..].lines().next()?.trim();
-    let inner = line.strip_prefix("[[")?.split("]]").next()?.trim();
-    (!inner.is_empty()).then_some(inner)
+    let (inner, list) = match line.strip_prefix("[[") {
+        Some(rest) => (rest.split("]]").next()?, true),
+        None => (line.strip_prefix('[')?.split(']').next()?, false),
+    };
+    let inner = inner.trim();
+    (!inner.is_empty()).then_some((inner, list))
 }
 
 /// The serde and Rust words in a type error in the words of the format guide:
 /// `expected usize` → `expected a whole number (0 or more)`, `sequence` → `an array`.
 fn plain_types(msg: &str) -> String {
-    const WORDS: [(&str, &str); 12] = [
+    const WORDS: [(&str, &str); 13] = [
         ("expected usize", "expected a whole number (0 or more)"),
         ("expected u64", "expected a whole number (0 or more)"),
         ("expected u32", "expected a whole number (0 or more)"),
@@ -112,8 +142,19 @@ fn plain_types(msg: &str) -> String {
         ("expected a sequence", "expected an array"),
         ("invalid type: sequence", "invalid type: array"),
         ("invalid type: map", "invalid type: table"),
+        ("expected a map", "expected a table"),
     ];
-    let mut out = msg.to_owned();
+    // `expected struct DiskBody`: a table of that kind.
+    let mut out = match msg.find("expected struct ") {
+        Some(i) => {
+            let rest = &msg[i + "expected struct ".len()..];
+            let end = rest
+                .find(|c: char| !c.is_alphanumeric() && c != '_')
+                .unwrap_or(rest.len());
+            format!("{}expected a table{}", &msg[..i], &rest[end..])
+        }
+        None => msg.to_owned(),
+    };
     for (from, to) in WORDS {
         // Whole words only: `expected u8` must not touch `expected u80…`.
         let mut at = 0;
@@ -158,15 +199,27 @@ fn consider(span: std::ops::Range<usize>, path: &str, offset: usize, best: &mut 
 
 fn walk_table(t: &DeTable, prefix: &str, offset: usize, best: &mut Best) {
     for (k, v) in t {
-        let path = if prefix.is_empty() {
-            k.get_ref().to_string()
+        // A key that is no bare key (`"my.steel"`) is written quoted, as in the file.
+        let name = k.get_ref();
+        let bare = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let name = if bare {
+            name.to_string()
         } else {
-            format!("{prefix}.{}", k.get_ref())
+            format!("{name:?}")
         };
-        // The key itself: the error is about this entry of the table (unknown, or a
-        // header whose body is of the wrong kind), so the path stops at the table.
-        consider(k.span(), prefix, offset, best);
+        let path = if prefix.is_empty() {
+            name
+        } else {
+            format!("{prefix}.{name}")
+        };
         walk_value(v, &path, offset, best);
+        // The key itself (after its value, so that it wins a tie with the implicit table of a
+        // dotted key): the error is about this entry of the table (unknown, or a header whose
+        // body is of the wrong kind), so the path stops at the table.
+        consider(k.span(), prefix, offset, best);
     }
 }
 
