@@ -519,6 +519,23 @@ fn undamped_critical_speed_map_of_each_shaft() {
         }
         assert!(map.bearings.iter().any(|b| b.rotor == ri));
     }
+    // The output shaft at rest has no 1X: the map is the input shaft's alone, and the output
+    // shaft's bearings belong to no line of it.
+    let mut still = doc.clone();
+    still.rotors[1].speed_ratio = 0.0;
+    let (ms, _) = from_doc(&still);
+    let rest = analysis::ucs_map(&ms, &ks, 3).unwrap();
+    assert_eq!(rest.shafts.len(), 1);
+    assert_eq!(rest.shafts[0].rotor, 0);
+    for (a, b) in rest.shafts[0]
+        .critical_speeds
+        .iter()
+        .zip(&map.shafts[0].critical_speeds)
+    {
+        for (x, y) in a.iter().zip(b) {
+            assert!(rel(*x, *y) < 1e-9, "{x} vs {y}");
+        }
+    }
     for (i, all) in map.critical_speeds.iter().enumerate() {
         let mut both: Vec<f64> = map
             .shafts
@@ -740,16 +757,25 @@ fn veering_at(count: usize) {
 /// Every reversal of two curves' frequency order from one step to the next is an event of
 /// that step: a crossing (switched) or a veering. Close curves whose shapes mix a little and
 /// cross (two backward curves of 5.9.5 near 19 000 rpm, the Zu & Ji rotor's) were watched as
-/// a possible veering and their crossing went unreported.
+/// a possible veering and their crossing went unreported; a veering of a curve that had
+/// veered before (at rest) was not reported, nor a trade of places the step after a report.
 #[test]
 fn every_reversal_of_frequency_order_is_an_event() {
-    for name in ["friswell_5_9_5", "zu_ji_cubic"] {
+    for (name, top, count, modes) in [
+        ("friswell_5_9_5", 20000.0, 41, 16),
+        ("zu_ji_cubic", 20000.0, 41, 16),
+        // A veering that a curve's earlier one (a split at rest) hid, and one reported the
+        // step before its curves trade places.
+        ("pedestal_veering", 12000.0, 41, 10),
+        ("two_rotor_gearbox", 20000.0, 161, 12),
+        ("flexible_pedestals", 20000.0, 81, 16),
+    ] {
         let (_, model, system) = load(name);
         let opts = CampbellOptions {
-            modes: 16,
+            modes,
             ..Default::default()
         };
-        let c = campbell(&model, &system, &speeds(20000.0, 41), &opts).unwrap();
+        let c = campbell(&model, &system, &speeds(top, count), &opts).unwrap();
         let at = |cu: &analysis::Curve, step: usize| {
             cu.points.iter().find(|p| p.step == step).map(|p| p.wd)
         };
@@ -764,6 +790,13 @@ fn every_reversal_of_frequency_order_is_an_event() {
                     };
                     let apart = |a: f64, b: f64| (a - b).abs() > 1e-7 * (a + b);
                     if !(apart(p0, q0) && apart(p1, q1)) || (p0 < q0) == (p1 < q1) {
+                        continue;
+                    }
+                    // Modes past the tracked count (the window's margin) report no switch.
+                    let mut present: Vec<f64> =
+                        c.curves.iter().filter_map(|cu| at(cu, step - 1)).collect();
+                    present.sort_by(f64::total_cmp);
+                    if present.len() > modes && p0.min(q0) > present[modes - 1] {
                         continue;
                     }
                     reversals += 1;

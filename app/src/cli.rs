@@ -2442,7 +2442,18 @@ fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
         if v.abs() < 5e-6 { 0.0 } else { v }
     };
     let mut order: Vec<usize> = (0..model.nodes.len()).collect();
-    order.sort_by_key(|&i| model.nodes[i].rotor.unwrap_or(usize::MAX));
+    let axial = |i: usize| {
+        let n = &model.nodes[i];
+        n.rotor.map_or(0.0, |r| {
+            let e = model.rotors[r].frame.e;
+            n.pos[0] * e[0] + n.pos[1] * e[1] + n.pos[2] * e[2]
+        })
+    };
+    // Stable: stator nodes keep the file's order, a rotor's go along its axis.
+    order.sort_by(|&i, &j| {
+        let r = |k: usize| model.nodes[k].rotor.unwrap_or(usize::MAX);
+        r(i).cmp(&r(j)).then(axial(i).total_cmp(&axial(j)))
+    });
     for &i in &order {
         let (n, d) = (&model.nodes[i], &r.displacement[i]);
         out += &format!(
@@ -2883,6 +2894,13 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
         )));
     }
     let map = analysis::ucs_map(&model, &ks, count).map_err(solver)?;
+    if map.shafts.is_empty() {
+        return Err(user(format!(
+            "error: {}: no rotor turns at a fixed ratio to the reference speed (speed_ratio 0 or \
+             a speed offset), so no 1X is there to map",
+            shown(path)
+        )));
+    }
     if json {
         let bearings: Vec<Value> = map
             .bearings
@@ -2903,8 +2921,22 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
         return Ok(json!({"stiffness_n_m": map.stiffness, "critical_speeds_rad_s": map.critical_speeds, "shafts": shafts, "bearings": bearings}).to_string());
     }
     let mut out = String::from("UNDAMPED CRITICAL SPEED MAP (1X, isotropic bearings)\n");
-    // One table per shaft where there are several, each at its own 1X.
-    let several = map.shafts.len() > 1;
+    let left: Vec<&str> = model
+        .rotors
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !map.shafts.iter().any(|s| s.rotor == *i))
+        .map(|(_, r)| r.name.as_str())
+        .collect();
+    if !left.is_empty() {
+        out += &format!(
+            "note: left out (at rest or at a speed offset, no 1X): {}\n",
+            left.join(", ")
+        );
+    }
+    // One table per shaft where there are several rotors or a shaft's 1X is not the reference
+    // speed's, each at its own 1X (a rotor at rest or at a speed offset has none).
+    let several = model.rotors.len() > 1 || map.shafts.iter().any(|s| s.order != 1.0);
     let tables: Vec<(String, &Vec<Vec<f64>>)> = if several {
         map.shafts
             .iter()

@@ -2136,11 +2136,16 @@ impl UcsSeries<'_> {
 /// machine, as far as the bearings are alike. Hover for values.
 pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
-    let Some(map) = ex.ucs.as_ref().filter(|m| m.stiffness.len() >= 2) else {
+    let Some(map) = ex
+        .ucs
+        .as_ref()
+        .filter(|m| m.stiffness.len() >= 2 && !m.shafts.is_empty())
+    else {
         ui.painter().text(
             rect.center(),
             Align2::CENTER_CENTER,
-            "No bearings (or too large a model): no undamped critical speed map.",
+            "No bearings, no rotor turning at a fixed speed ratio, or too large a model: no \
+             undamped critical speed map.",
             FontId::proportional(13.0),
             Color32::from_gray(60),
         );
@@ -2202,7 +2207,13 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         ],
         [(40, 40, 40), (90, 90, 90), (130, 130, 130), (165, 165, 165)],
     ];
-    let series: Vec<UcsSeries> = if map.shafts.len() > 1 {
+    // Per shaft where bearings of several rotors are drawn (a rotor with no 1X has no lines,
+    // and its bearings circle none) or a shaft's 1X is not the reference speed's.
+    let one = map.shafts.first().map(|s| s.rotor);
+    let per_shaft = map.shafts.len() > 1
+        || map.shafts.iter().any(|s| s.order != 1.0)
+        || map.bearings.iter().any(|b| Some(b.rotor) != one);
+    let series: Vec<UcsSeries> = if per_shaft {
         map.shafts
             .iter()
             .enumerate()

@@ -207,6 +207,19 @@ fn static_reports_reactions() {
         .collect();
     assert_eq!(rows.first(), Some(&"B1"), "{text}");
     assert_eq!(rows.last(), Some(&"housing.R"), "{text}");
+    // Along the rotor, subdivision nodes included: the gearbox's output shaft overhangs its
+    // impeller beyond the bearing B2 on a two-element segment.
+    let o = whirl(&["static", "assets/models/two_rotor_gearbox.toml"]);
+    let text = stdout(&o);
+    let at = |name: &str| {
+        text.lines()
+            .position(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name}: {text}"))
+    };
+    assert!(
+        at("out.B2") < at("out.B2.1") && at("out.B2.1") < at("out.impeller"),
+        "{text}"
+    );
     let o = whirl(&["static", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("floating.toml") && stderr(&o).contains("nothing supports"));

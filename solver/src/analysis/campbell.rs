@@ -703,7 +703,8 @@ struct VeerRef {
     m: Sparse,
     partner: usize,
     own: Own,
-    /// Whether the veering has been reported (once while it lasts).
+    /// Whether the veering's first step of much mixing has been reported (once while the
+    /// veering lasts; each trade of places is reported too).
     reported: bool,
     /// Whether the pair's shapes mixed by more than [`VEER_MIX`] in one step (a veering
     /// resolved by few steps).
@@ -935,14 +936,15 @@ impl<'a> Sweep<'a> {
         }
     }
 
-    /// Reports a veering of `curves` at `step`, unless the step before reported it already.
+    /// Reports a veering of `curves` at `step`, unless that step reported it already (the joint
+    /// of a split sweep's segments is a step of both).
     fn push_veering(&mut self, step: usize, curves: Vec<usize>) {
         let repeat = self
             .events
             .iter()
             .rev()
             .take(8)
-            .any(|e| e.kind == EventKind::Veering && e.curves == curves && e.step + 1 >= step);
+            .any(|e| e.kind == EventKind::Veering && e.curves == curves && e.step == step);
         if !repeat {
             self.events.push(Event {
                 step,
@@ -1085,7 +1087,7 @@ impl<'a> Sweep<'a> {
         // steps where the shapes happen not to mix much. A curve already watched with
         // another partner is not watched again.
         let mut still = std::collections::HashMap::new();
-        let mut active: Vec<(usize, usize)> = veer.clone();
+        let mut watched: Vec<(usize, usize)> = Vec::new();
         let top = a.modes.len().min(tracked);
         for i1 in 0..top {
             let (Some(j1), Some(c1)) = (m[i1], a.curve[i1]) else {
@@ -1111,29 +1113,38 @@ impl<'a> Sweep<'a> {
                 if turned > 0.0 {
                     still.insert(key, (turned, widest.max((w1 - w2).abs())));
                 }
-                let free = |c: usize, other: usize| {
-                    self.veer_ref.get(&c).is_none_or(|r| r.partner == other)
-                };
-                if turned > VEER_WATCH_ANGLE
-                    && free(c1, c2)
-                    && free(c2, c1)
-                    && !active.contains(&(i1, i2))
-                {
-                    active.push((i1, i2));
+                if turned > VEER_WATCH_ANGLE {
+                    watched.push((i1, i2));
                 }
             }
         }
         self.mixing = still;
         let mut veering_now: Vec<(usize, usize)> = Vec::new();
+        // Veerings going on: both curves each other's partner, still close.
+        let mut going_on: Vec<(usize, usize)> = Vec::new();
         for (i1, c1) in a.curve.iter().enumerate() {
-            let Some(partner) = c1.and_then(|c| self.veer_ref.get(&c)).map(|r| r.partner) else {
+            let Some(c1) = *c1 else { continue };
+            let Some(partner) = self.veer_ref.get(&c1).map(|r| r.partner) else {
                 continue;
             };
-            if let Some(i2) = a.curve.iter().position(|c| *c == Some(partner)) {
-                let pair = (i1.min(i2), i1.max(i2));
-                if !active.contains(&pair) && close(i1, i2) {
-                    active.push(pair);
-                }
+            let mutual = self.veer_ref.get(&partner).is_some_and(|r| r.partner == c1);
+            if let Some(i2) = a.curve.iter().position(|c| *c == Some(partner))
+                && mutual
+                && i1 < i2
+                && close(i1, i2)
+            {
+                going_on.push((i1, i2));
+            }
+        }
+        // Each mode in one pair at most: a step that mixes a pair by much (new evidence) first,
+        // then the veerings going on, then the newly watched pairs.
+        let mut active: Vec<(usize, usize)> = Vec::new();
+        for pair in veer.iter().chain(&going_on).chain(&watched) {
+            let taken = active
+                .iter()
+                .any(|q| [q.0, q.1].contains(&pair.0) || [q.0, q.1].contains(&pair.1));
+            if !taken {
+                active.push(*pair);
             }
         }
         for &(i1, i2) in &active {
@@ -1143,6 +1154,10 @@ impl<'a> Sweep<'a> {
             };
             let sharp_now = veer.contains(&(i1, i2));
             for (c, i, partner) in [(c1, i1, c2), (c2, i2, c1)] {
+                // A curve that veered with another curve before starts afresh with this one.
+                if self.veer_ref.get(&c).is_some_and(|r| r.partner != partner) {
+                    self.veer_ref.remove(&c);
+                }
                 let r = self.veer_ref.entry(c).or_insert_with(|| {
                     let n = a.modes[i].right.len() / 2;
                     let map = block_map(&self.system.blocks, n);
@@ -1199,10 +1214,10 @@ impl<'a> Sweep<'a> {
                 m[i1] = Some(j2);
                 m[i2] = Some(j1);
             }
-            // A veering, reported once while it lasts: the shapes mixed much in one step, or
-            // (over many small steps) they have traded places.
+            // A veering is reported at the first step that mixes its shapes by much, and at
+            // the step where they trade places (where the two curves cross).
             let reported = self.veer_ref[&c1].reported || self.veer_ref[&c2].reported;
-            if (exchanged || veer.contains(&(i1, i2))) && !reported {
+            if exchanged || (sharp_now && !reported) {
                 for c in [c1, c2] {
                     if let Some(r) = self.veer_ref.get_mut(&c) {
                         r.reported = true;

@@ -592,8 +592,9 @@ pub struct BearingCurve {
 /// k (no cross-coupling, no damping), all other damping removed, and the lowest `count`
 /// forward and backward 1X critical speeds of each shaft found for each k. With several shafts
 /// each mode goes to the shaft holding most of its energy and is taken at that shaft's own 1X
-/// (on a gearbox the output shaft's at 2.5X); a mode mostly in the stator, or in a shaft at
-/// rest or at a speed offset, is left out. A single shaft keeps every lateral mode.
+/// (on a gearbox the output shaft's at 2.5X); a mode mostly in the stator goes to every shaft
+/// (listed once in [`UcsMap::critical_speeds`]), one mostly in a shaft at rest or at a speed
+/// offset to none. A single shaft keeps every lateral mode.
 pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMap, SolveError> {
     let mut undamped = model.clone();
     for r in &mut undamped.rotors {
@@ -643,19 +644,25 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
         } else {
             critical_speeds(&m, &system, &orders, f64::INFINITY)?
         };
-        let mut all = Vec::new();
+        // Each root once in the whole map, though a stator mode is on every shaft's list.
+        let mut all: Vec<usize> = Vec::new();
         for (&(r, o), out) in shafts.iter().zip(per_shaft.iter_mut()) {
-            let mut v: Vec<f64> = cs
-                .iter()
-                .filter(|c| c.whirl.is_lateral() && c.order == o)
-                .filter(|c| single || c.rotor == Some(r))
-                .map(|c| c.speed)
+            let mut v: Vec<usize> = (0..cs.len())
+                .filter(|&i| cs[i].whirl.is_lateral() && cs[i].order == o)
+                // A mode mostly in the stator is excited through the bearings by every shaft.
+                .filter(|&i| single || cs[i].rotor == Some(r) || cs[i].rotor.is_none())
                 .collect();
-            v.sort_by(f64::total_cmp);
+            v.sort_by(|&x, &y| cs[x].speed.total_cmp(&cs[y].speed));
             v.truncate(count);
-            all.extend_from_slice(&v);
-            out.push(v);
+            all.extend(
+                v.iter()
+                    .filter(|i| !all.contains(i))
+                    .copied()
+                    .collect::<Vec<_>>(),
+            );
+            out.push(v.iter().map(|&i| cs[i].speed).collect());
         }
+        let mut all: Vec<f64> = all.iter().map(|&i| cs[i].speed).collect();
         all.sort_by(f64::total_cmp);
         critical.push(all);
     }

@@ -84,6 +84,9 @@ pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
         };
         // A list written as one table or one table as a list: which header to write.
         match offset.and_then(|o| header_at(text, o)) {
+            Some(("materials", true)) => {
+                msg += " (`materials` is one table of named materials: write `[materials.NAME]`)";
+            }
             Some((name, true)) if SINGLE_TABLES.contains(&name) => {
                 msg += &format!(
                     " (`[[{name}]]` starts an entry of a list; `{name}` is one table: write \
