@@ -224,14 +224,6 @@ fn wrong_types_name_their_field() {
         "bearings[1].name: invalid type: integer `2`, expected a string",
     );
     expect(
-        &GOOD.replace(
-            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
-            "kxy_typo = 1e6\nkyy = 1e6\n[[bearings]]",
-        ),
-        13,
-        "bearings[0]: unknown field `kxy_typo`",
-    );
-    expect(
         &GOOD.replace("width = 0.05 }", "width = 0.05, o.d = 1 }"),
         7,
         "rotors[0].stations[1].disk: unknown field `o`",
@@ -274,7 +266,7 @@ fn syntax_errors_unknown_fields_and_wrong_format() {
             "kxy_typo = 1e6\nkyy = 1e6\n[[bearings]]",
         ),
         13,
-        "unknown field `kxy_typo`",
+        "bearings[0]: unknown field `kxy_typo`",
     );
     expect(
         &GOOD.replace("whirl/1", "whirl/9"),

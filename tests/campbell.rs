@@ -496,16 +496,7 @@ fn undamped_critical_speed_map_of_each_shaft() {
             (ri, rotor.name.as_str())
         );
         assert_eq!(shaft.order, rotor.speed_ratio);
-        let mut alone = doc.clone();
-        alone.rotors = vec![rotor.clone()];
-        let own: Vec<String> = model
-            .nodes
-            .iter()
-            .filter(|n| n.rotor == Some(ri))
-            .map(|n| n.name.clone())
-            .collect();
-        alone.bearings.retain(|b| own.contains(&b.node));
-        let (m1, _) = from_doc(&alone);
+        let (m1, _) = from_doc(&rotor_alone(&doc, &model, ri));
         let single = analysis::ucs_map(&m1, &ks, 3).unwrap();
         for (k, (a, b)) in ks
             .iter()

@@ -37,6 +37,20 @@ pub fn from_doc(doc: &Document) -> (FeModel, System) {
     (model, system)
 }
 
+/// The document of rotor `ri` of a multi-rotor model alone, on the bearings at its own nodes.
+pub fn rotor_alone(doc: &Document, model: &FeModel, ri: usize) -> Document {
+    let mut alone = doc.clone();
+    alone.rotors = vec![doc.rotors[ri].clone()];
+    let own: Vec<&str> = model
+        .nodes
+        .iter()
+        .filter(|n| n.rotor == Some(ri))
+        .map(|n| n.name.as_str())
+        .collect();
+    alone.bearings.retain(|b| own.contains(&b.node.as_str()));
+    alone
+}
+
 /// All modes at a speed, rad/s.
 pub fn modes_at(model: &FeModel, system: &System, omega: f64) -> Modes {
     analysis::modes(model, system, omega, &ModeOptions::default()).unwrap_or_else(|e| panic!("{e}"))

@@ -85,16 +85,7 @@ fn two_rotor_modes_belong_to_one_rotor_and_match_it_alone() {
         );
     }
     for (ri, rotor) in doc.rotors.iter().enumerate() {
-        let mut alone = doc.clone();
-        alone.rotors = vec![rotor.clone()];
-        let own: Vec<String> = model
-            .nodes
-            .iter()
-            .filter(|n| n.rotor == Some(ri))
-            .map(|n| n.name.clone())
-            .collect();
-        alone.bearings.retain(|b| own.contains(&b.node));
-        let (m1, s1) = from_doc(&alone);
+        let (m1, s1) = from_doc(&rotor_alone(&doc, &model, ri));
         let single = modes_at(&m1, &s1, omega);
         let from_both: Vec<&Mode> = both
             .modes

@@ -2934,10 +2934,8 @@ fn ucs(path: Option<&Path>, stiffness: &str, modes: &str, json: bool) -> Result<
             left.join(", ")
         );
     }
-    // One table per shaft where there are several rotors or a shaft's 1X is not the reference
-    // speed's, each at its own 1X (a rotor at rest or at a speed offset has none).
-    let several = model.rotors.len() > 1 || map.shafts.iter().any(|s| s.order != 1.0);
-    let tables: Vec<(String, &Vec<Vec<f64>>)> = if several {
+    // One table per shaft where the map goes shaft by shaft, each at its own 1X.
+    let tables: Vec<(String, &Vec<Vec<f64>>)> = if map.per_shaft() {
         map.shafts
             .iter()
             .map(|s| {

@@ -2207,22 +2207,13 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         ],
         [(40, 40, 40), (90, 90, 90), (130, 130, 130), (165, 165, 165)],
     ];
-    // Per shaft where bearings of several rotors are drawn (a rotor with no 1X has no lines,
-    // and its bearings circle none) or a shaft's 1X is not the reference speed's.
-    let one = map.shafts.first().map(|s| s.rotor);
-    let per_shaft = map.shafts.len() > 1
-        || map.shafts.iter().any(|s| s.order != 1.0)
-        || map.bearings.iter().any(|b| Some(b.rotor) != one);
-    let series: Vec<UcsSeries> = if per_shaft {
+    // Per shaft (a rotor with no 1X has no lines, and its bearings circle none).
+    let series: Vec<UcsSeries> = if map.per_shaft() {
         map.shafts
             .iter()
             .enumerate()
             .map(|(i, s)| UcsSeries {
-                name: Some(format!(
-                    "shaft {} · its 1X ({}X)",
-                    s.name,
-                    fmt_tick(s.order)
-                )),
+                name: Some(format!("{} shaft ({}X)", s.name, fmt_tick(s.order))),
                 rotor: Some(s.rotor),
                 table: &s.critical_speeds,
                 shade: shades[i % shades.len()].map(|(r, g, b)| Color32::from_rgb(r, g, b)),

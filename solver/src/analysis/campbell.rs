@@ -1056,7 +1056,6 @@ impl<'a> Sweep<'a> {
         let failed: Vec<usize> = (0..a.modes.len())
             .filter(|&i| i < tracked && m[i].is_none())
             .collect();
-        let veer = veering_pairs(&a, &b, &n, &m, tracked, VEER_MIX);
         // Subdivide where tracking fails. Veering (shapes mixing between two close curves) is
         // reported but not subdivided: pairs split only by bearing anisotropy mix at every step,
         // and halving would not resolve them, only multiply the work.
@@ -1084,10 +1083,11 @@ impl<'a> Sweep<'a> {
         // VEER_WATCH_ANGLE since they came close: summed over the steps as angles (√ of the
         // cross NC2O), which a veering reaches at the same speed whatever the step (N steps
         // of a turn θ mix by about (θ/N)² each). It lasts while its pair stays close, even at
-        // steps where the shapes happen not to mix much. A curve already watched with
-        // another partner is not watched again.
+        // steps where the shapes happen not to mix much. A step that mixes a close pair by
+        // more than VEER_MIX makes it a veering at once (`veer`).
         let mut still = std::collections::HashMap::new();
         let mut watched: Vec<(usize, usize)> = Vec::new();
+        let mut veer: Vec<(usize, usize)> = Vec::new();
         let top = a.modes.len().min(tracked);
         for i1 in 0..top {
             let (Some(j1), Some(c1)) = (m[i1], a.curve[i1]) else {
@@ -1112,6 +1112,9 @@ impl<'a> Sweep<'a> {
                     };
                 if turned > 0.0 {
                     still.insert(key, (turned, widest.max((w1 - w2).abs())));
+                }
+                if cross > VEER_MIX {
+                    veer.push((i1, i2));
                 }
                 if turned > VEER_WATCH_ANGLE {
                     watched.push((i1, i2));
@@ -1341,32 +1344,6 @@ const VEER_NOISE: f64 = 1e-6;
 /// Cross NC2O of one step that makes a watched pair a veering at once (it is one also once its
 /// shapes have traded places against the references).
 const VEER_MIX: f64 = 0.1;
-
-/// Matched pairs (i1, i2) of tracked modes whose shapes mix (cross NC2O > `threshold`) while
-/// their frequencies are within 10 % of each other.
-fn veering_pairs(
-    a: &Step,
-    b: &Step,
-    n: &[Vec<f64>],
-    m: &[Option<usize>],
-    tracked: usize,
-    threshold: f64,
-) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    for i1 in 0..a.modes.len().min(tracked) {
-        let Some(j1) = m[i1] else { continue };
-        for i2 in i1 + 1..a.modes.len().min(tracked) {
-            let Some(j2) = m[i2] else { continue };
-            let cross = n[i1][j2].max(n[i2][j1]);
-            let (w1, w2) = (b.modes[j1].wd, b.modes[j2].wd);
-            let close = (w1 - w2).abs() < VEER_BAND * 0.5 * (w1 + w2);
-            if cross > threshold && close {
-                out.push((i1, i2));
-            }
-        }
-    }
-    out
-}
 
 /// Checks a speed list: at least two speeds, finite and strictly increasing.
 pub fn check_speeds(speeds: &[f64]) -> Result<(), CampbellError> {

@@ -50,12 +50,19 @@ pub const MAX_ORDER: f64 = 1000.0;
 pub fn shaft_orders(rotors: impl IntoIterator<Item = (f64, f64)>) -> Vec<f64> {
     let mut out = vec![1.0];
     for (ratio, offset) in rotors {
-        let r = ratio.abs();
-        if offset == 0.0 && r.is_finite() && r > 0.0 && r <= MAX_ORDER && !out.contains(&r) {
+        if let Some(r) = shaft_order(ratio, offset).filter(|r| !out.contains(r)) {
             out.push(r);
         }
     }
     out
+}
+
+/// The 1X of a rotor at (speed ratio, speed offset) as an order of the reference speed, |ratio|;
+/// None for a rotor at rest, at a speed offset (no line through the origin) or faster than
+/// [`MAX_ORDER`].
+fn shaft_order(ratio: f64, offset: f64) -> Option<f64> {
+    let r = ratio.abs();
+    (offset == 0.0 && r.is_finite() && r > 0.0 && r <= MAX_ORDER).then_some(r)
 }
 
 impl FeModel {
@@ -557,6 +564,17 @@ pub struct UcsMap {
     pub bearings: Vec<BearingCurve>,
 }
 
+impl UcsMap {
+    /// Whether the map is drawn and printed shaft by shaft: it has several, or its one shaft's
+    /// 1X is not the reference speed's, or bearings of a rotor with no 1X are drawn on it.
+    pub fn per_shaft(&self) -> bool {
+        let one = self.shafts.first().map(|s| s.rotor);
+        self.shafts.len() > 1
+            || self.shafts.iter().any(|s| s.order != 1.0)
+            || self.bearings.iter().any(|b| Some(b.rotor) != one)
+    }
+}
+
 /// One shaft's part of an undamped critical speed map: the critical speeds of the modes that
 /// shaft holds most of the energy of, at its own 1X (order |speed ratio| of the reference
 /// speed: an unbalance on that shaft excites no other order).
@@ -611,10 +629,7 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
         .rotors
         .iter()
         .enumerate()
-        .filter_map(|(i, r)| {
-            let o = r.speed_ratio.abs();
-            (r.speed_offset == 0.0 && o.is_finite() && o > 0.0 && o <= MAX_ORDER).then_some((i, o))
-        })
+        .filter_map(|(i, r)| shaft_order(r.speed_ratio, r.speed_offset).map(|o| (i, o)))
         .collect();
     let mut orders: Vec<f64> = Vec::new();
     for &(_, o) in &shafts {
@@ -654,12 +669,11 @@ pub fn ucs_map(model: &FeModel, stiffness: &[f64], count: usize) -> Result<UcsMa
                 .collect();
             v.sort_by(|&x, &y| cs[x].speed.total_cmp(&cs[y].speed));
             v.truncate(count);
-            all.extend(
-                v.iter()
-                    .filter(|i| !all.contains(i))
-                    .copied()
-                    .collect::<Vec<_>>(),
-            );
+            for &i in &v {
+                if !all.contains(&i) {
+                    all.push(i);
+                }
+            }
             out.push(v.iter().map(|&i| cs[i].speed).collect());
         }
         let mut all: Vec<f64> = all.iter().map(|&i| cs[i].speed).collect();
