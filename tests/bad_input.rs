@@ -238,6 +238,19 @@ fn wrong_types_name_their_field() {
         21,
         "materials.\"my.steel\".E: invalid type: string \"x\", expected a number",
     );
+    // A `[[rotors.disks]]` entry reports its own key's line, not the table's header (GOOD
+    // has 19 lines; the disk's table starts on line 20).
+    let disk = |body: &str| format!("{GOOD}[[rotors.disks]]\nat = \"B\"\n{body}");
+    expect(
+        &disk("m = \"4\"\nIp = 0.02\n"),
+        22,
+        "rotors[0].disks[0].m: invalid type: string \"4\", expected a number",
+    );
+    expect(
+        &disk("m = 4.0\nwidht = 0.02\n"),
+        23,
+        "rotors[0].disks[0]: unknown field `widht`, expected one of `at`, `m`, `Ip`, `Id`",
+    );
     // The document's own missing field is no table's, even where the file starts with one.
     let e = fails(&GOOD.replace("format = \"whirl/1\"\n", ""));
     assert_eq!(e.message, "missing field `format`", "{e}");
@@ -251,6 +264,36 @@ fn wrong_types_name_their_field() {
     // Syntax errors have no document to name a field in.
     let e = fails(&GOOD.replace("kyy = 1e6\n[[bearings]]", "kyy = \n[[bearings]]"));
     assert!(!e.message.contains("bearings[0]"), "{e}");
+}
+
+/// TOML's bare "duplicate key" names the key and where it was set first.
+#[test]
+fn duplicate_keys_and_tables_say_where_the_first_is() {
+    // GOOD has 19 lines; its last `[[bearings]]` entry starts on line 15.
+    expect(
+        &format!("{GOOD}[bearings]\nname = \"b3\"\n"),
+        20,
+        "duplicate key `bearings`: `[bearings]` names the list of the `[[bearings]]` entries \
+         above (the last on line 15); write `[[bearings]]` to add an entry",
+    );
+    expect(
+        &GOOD.replace(
+            "kxx = 1e6\nkyy = 1e6\n[[bearings]]",
+            "kxx = 1e6\nkxx = 2e6\n[[bearings]]",
+        ),
+        14,
+        "duplicate key `kxx`: it is already set in this table, on line 13",
+    );
+    expect(
+        &format!("{GOOD}[analysis]\nmodes = 4\n[analysis]\nthreshold = 0.8\n"),
+        22,
+        "duplicate key `analysis`: the table `[analysis]` is already on line 20",
+    );
+    expect(
+        &GOOD.replace("width = 0.05 }", "width = 0.05, od = 0.4 }"),
+        7,
+        "duplicate key `od`: it is already set in this table",
+    );
 }
 
 #[test]

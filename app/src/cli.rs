@@ -2508,7 +2508,8 @@ fn statics(path: Option<&Path>, json: bool) -> Result<String, Failure> {
 struct CampbellArgs {
     /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
     model: Option<PathBuf>,
-    /// Speed range start:stop:count, e.g. 0:10000rpm:101, 0 to 1e7 rad/s (default: a Nastran
+    /// Speed range start:stop:count, e.g. 0:10000rpm:101, 0 to 1e7 rad/s, 2 to 2001 speeds
+    /// (default: a Nastran
     /// deck's CAMPBLL speeds, else the model's `analysis.speed_range` and `speed_count` (101
     /// speeds unless it says), else 0:10000rpm:101). For a rotor turning the other way, reverse
     /// its axis in the model: a sweep through zero would swap forward and backward whirl
@@ -2617,6 +2618,17 @@ fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
         .as_deref()
         .map(|r| range_arg("--speeds", r, Quantity::Speed))
         .transpose()?;
+    // The same bound as a model's `analysis.speed_count` and the app's sweep settings.
+    let most = whirl_solver::model::document::AnalysisSpec::MAX_SPEEDS;
+    if let (Some(r), Some(speeds)) = (&a.speeds, &given_speeds)
+        && speeds.len() > most
+    {
+        return Err(user(format!(
+            "error: --speeds '{r}': a Campbell sweep takes at most {most} speeds, as a model's \
+             analysis.speed_count does (got {})",
+            speeds.len()
+        )));
+    }
     let given_modes = a
         .modes
         .as_deref()

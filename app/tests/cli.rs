@@ -367,6 +367,10 @@ fn sweep_argument_errors() {
         let err = stderr(&o);
         assert!(err.starts_with("error: "), "{args:?}: {err}");
     }
+    // A sweep of more speeds than a model's analysis.speed_count may hold (2001).
+    let o = whirl(&["campbell", "--speeds", "0:4000rpm:2002"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("at most 2001 speeds"), "{}", stderr(&o));
 }
 
 #[test]

@@ -359,14 +359,64 @@ pub struct DiskBody {
 }
 
 /// A disk placed on a named node.
+// Read through `DiskFields`: serde's `flatten` buffers the table, and a wrong value or an
+// unknown key then lost its place (the error named the `[[rotors.disks]]` header, not the key).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "DiskFields")]
 pub struct DiskSpec {
     /// Node the disk sits on.
     pub at: String,
     /// Its body.
     #[serde(flatten)]
     pub body: DiskBody,
+}
+
+/// [`DiskSpec`] as it is written: `at` beside the body's own keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DiskFields {
+    at: String,
+    #[serde(default)]
+    m: Option<f64>,
+    #[serde(rename = "Ip", default)]
+    ip: Option<f64>,
+    #[serde(rename = "Id", default)]
+    id_inertia: Option<f64>,
+    #[serde(default)]
+    od: Option<f64>,
+    #[serde(default)]
+    id: Option<f64>,
+    #[serde(default)]
+    width: Option<f64>,
+    #[serde(default)]
+    material: Option<String>,
+}
+
+impl From<DiskFields> for DiskSpec {
+    fn from(f: DiskFields) -> Self {
+        let DiskFields {
+            at,
+            m,
+            ip,
+            id_inertia,
+            od,
+            id,
+            width,
+            material,
+        } = f;
+        DiskSpec {
+            at,
+            body: DiskBody {
+                m,
+                ip,
+                id_inertia,
+                od,
+                id,
+                width,
+                material,
+            },
+        }
+    }
 }
 
 /// A point mass with optional inertias.

@@ -82,6 +82,11 @@ pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
             Some(path) => format!("{path}: {msg}"),
             None => msg,
         };
+        if msg == "duplicate key"
+            && let Some(why) = offset.and_then(|o| duplicate(text, o))
+        {
+            msg = why;
+        }
         // A list written as one table or one table as a list: which header to write.
         match offset.and_then(|o| header_at(text, o)) {
             Some(("materials", true)) => {
@@ -127,6 +132,104 @@ fn header_at(text: &str, offset: usize) -> Option<(&str, bool)> {
     };
     let inner = inner.trim();
     (!inner.is_empty()).then_some((inner, list))
+}
+
+/// TOML's bare "duplicate key" with the key named and where it was set first: a `[bearings]`
+/// header below `[[bearings]]` entries, a table header written twice, a key set twice.
+fn duplicate(text: &str, offset: usize) -> Option<String> {
+    let offset = floor_char_boundary(text, offset.min(text.len()));
+    let rest = &text[offset..];
+    let key = match rest.chars().next()? {
+        q @ ('"' | '\'') => {
+            let end = rest[1..].find(q)? + 2;
+            &rest[..end]
+        }
+        _ => {
+            let end = rest
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+                .unwrap_or(rest.len());
+            &rest[..end]
+        }
+    };
+    if key.is_empty() {
+        return None;
+    }
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line_of = |at: usize| text[..at].matches('\n').count() + 1;
+    // The lines above this one, nearest first, with their offsets.
+    let above = || {
+        text[..start]
+            .split_inclusive('\n')
+            .scan(0, |at, l| {
+                let here = *at;
+                *at += l.len();
+                Some((here, l.trim()))
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+    };
+    let header = |l: &str| {
+        let l = l.split('#').next().unwrap_or("").trim();
+        match l.strip_prefix("[[") {
+            Some(r) => r.strip_suffix("]]").map(|n| (n.trim().to_owned(), true)),
+            None => l
+                .strip_prefix('[')
+                .and_then(|r| r.strip_suffix(']'))
+                .map(|n| (n.trim().to_owned(), false)),
+        }
+    };
+    if let Some((name, list)) = header_at(text, offset) {
+        for (at, l) in above() {
+            match header(l) {
+                Some((n, true)) if n == name && !list => {
+                    return Some(format!(
+                        "duplicate key `{key}`: `[{name}]` names the list of the `[[{name}]]` \
+                         entries above (the last on line {}); write `[[{name}]]` to add an entry",
+                        line_of(at)
+                    ));
+                }
+                Some((n, false)) if n == name => {
+                    return Some(format!(
+                        "duplicate key `{key}`: the table `[{name}]` is already on line {}{}",
+                        line_of(at),
+                        if list {
+                            ""
+                        } else {
+                            "; write its keys under one header"
+                        }
+                    ));
+                }
+                _ => {}
+            }
+        }
+        return Some(format!(
+            "duplicate key `{key}`: `{name}` is already defined above"
+        ));
+    }
+    // A key set twice: above it in the same table, or within this line (an inline table).
+    let line = text[start..].lines().next().unwrap_or("");
+    let first = offset == start + line.len() - line.trim_start().len();
+    let sets = |l: &str| {
+        l.strip_prefix(key)
+            .is_some_and(|r| r.trim_start().starts_with(['=', '.']))
+    };
+    if first {
+        for (at, l) in above() {
+            if l.starts_with('[') {
+                break;
+            }
+            if sets(l) {
+                return Some(format!(
+                    "duplicate key `{key}`: it is already set in this table, on line {}",
+                    line_of(at)
+                ));
+            }
+        }
+    }
+    Some(format!(
+        "duplicate key `{key}`: it is already set in this table"
+    ))
 }
 
 /// The serde and Rust words in a type error in the words of the format guide:
