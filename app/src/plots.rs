@@ -2258,6 +2258,25 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         Color32::from_rgb(170, 50, 150),
         Color32::from_rgb(150, 110, 40),
     ];
+    // Constant bearings' vertical lines, by pixel column: where several bearings have the same
+    // stiffness (both of 5.9.1's), their lines share one column and are drawn in turns of
+    // their colours, so none hides another.
+    let column = |b: &whirl_solver::analysis::BearingCurve, dashed: bool| {
+        let ks = if dashed { &b.kyy } else { &b.kxx };
+        (b.speeds.len() <= 1 && !(dashed && b.kyy == b.kxx))
+            .then(|| {
+                ks.first()
+                    .map(|&k| ax.to_screen(lg(k), 0.0).x.round() as i64)
+            })
+            .flatten()
+    };
+    let columns: Vec<i64> = map
+        .bearings
+        .iter()
+        .flat_map(|b| [column(b, false), column(b, true)])
+        .flatten()
+        .collect();
+    let mut drawn: Vec<i64> = Vec::new();
     let mut names = Vec::new();
     for (i, b) in map.bearings.iter().enumerate() {
         let c = palette_b[i % palette_b.len()];
@@ -2265,6 +2284,11 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             if dashed && b.kyy == b.kxx {
                 continue;
             }
+            let shared = column(b, dashed).map(|x| {
+                let turn = drawn.iter().filter(|&&d| d == x).count();
+                drawn.push(x);
+                (turn, columns.iter().filter(|&&d| d == x).count())
+            });
             let pts: Vec<Pos2> = if b.speeds.len() <= 1 {
                 let k = lg(ks.first().copied().unwrap_or(0.0));
                 vec![ax.to_screen(k, ax.y.0), ax.to_screen(k, ax.y.1)]
@@ -2275,10 +2299,23 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
                     .map(|(&w, &k)| ax.to_screen(lg(k), unit.from_rad_s(w)))
                     .collect()
             };
-            if dashed {
-                p.extend(Shape::dashed_line(&pts, Stroke::new(1.5, c), 6.0, 4.0));
-            } else {
-                p.add(Shape::line(pts, Stroke::new(1.5, c)));
+            match shared {
+                Some((turn, of)) if of > 1 => {
+                    const DASH: f32 = 8.0;
+                    p.extend(Shape::dashed_line_with_offset(
+                        &pts,
+                        Stroke::new(1.5, c),
+                        &[DASH],
+                        &[DASH * (of - 1) as f32],
+                        DASH * ((of - turn) % of) as f32,
+                    ));
+                }
+                _ if dashed => {
+                    p.extend(Shape::dashed_line(&pts, Stroke::new(1.5, c), 6.0, 4.0));
+                }
+                _ => {
+                    p.add(Shape::line(pts, Stroke::new(1.5, c)));
+                }
             }
             // A constant bearing: its crossings of its own shaft's critical-speed lines,
             // circled.

@@ -1674,4 +1674,21 @@ fn the_ucs_tab_maps_critical_speeds_against_bearing_stiffness() {
         count(&img, blue) > 200,
         "the first critical-speed line is drawn"
     );
+    // Both bearings stand at 1 MN/m: their lines share a column, and each colour shows along
+    // it (the second used to hide the first), below the key at the top. A line 1.5 px wide
+    // is blended with the background at its edges, hence the wider tolerance.
+    for (name, rgb) in [
+        ("left", [220.0, 110.0, 20.0]),
+        ("right", [40.0, 150.0, 60.0]),
+    ] {
+        let c = [rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0, 1.0];
+        let below = img
+            .enumerate_pixels()
+            .filter(|(_, y, p)| *y > 250 && near(p.0, c, 60))
+            .count();
+        assert!(
+            below > 40,
+            "the {name} bearing's line shows ({below} pixels)"
+        );
+    }
 }
