@@ -78,6 +78,69 @@ fn friswell_5_9_1_curves_match_table_and_keep_their_labels() {
 /// A forward curve rising through a backward one (Friswell 5.9.9 to 20 000 rpm, near
 /// 635 rad/s) is followed straight through and reported as a switch; connecting by frequency
 /// order would swap the two labels after the crossing.
+/// Bearing dampers 100 times those of 5.9.5 (3·10⁵ N·s/m) leave pairs damped critically to
+/// within 1 % of their size in ω_d (ζ > 0.99995, log dec > 628), which do not vibrate: they
+/// take no Campbell curve, the sweep tracks without a failure, and its curves at 4000 rpm are
+/// the lowest vibrating modes of the dense solver.
+#[test]
+fn near_critically_damped_pairs_take_no_curve() {
+    let (mut doc, _, _) = load("friswell_5_9_5");
+    for b in &mut doc.bearings {
+        b.cxx = whirl_solver::model::document::Coef::Constant(3e5);
+        b.cyy = whirl_solver::model::document::Coef::Constant(3e5);
+    }
+    let (model, system) = from_doc(&doc);
+    let top = 4000.0 * RPM;
+    let all = modes_at(&model, &system, top);
+    let decaying = |m: &&analysis::Mode| !m.rigid_body && m.lambda.re < 0.0;
+    let near = all
+        .modes
+        .iter()
+        .filter(decaying)
+        .filter(|m| !m.overdamped() && m.lambda.im.abs() <= 0.01 * m.lambda.norm())
+        .count();
+    assert!(
+        near >= 2,
+        "the case has near-critically-damped pairs ({near})"
+    );
+    let vibrating: Vec<f64> = all
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body && m.lambda.im.abs() > 0.01 * m.lambda.norm())
+        .map(|m| m.wd)
+        .collect();
+    let c = campbell(
+        &model,
+        &system,
+        &speeds(4000.0, 41),
+        &CampbellOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        c.events.iter().all(|e| e.kind != EventKind::Failed),
+        "{:?}",
+        c.events
+    );
+    let mut last: Vec<f64> = Vec::new();
+    for cu in &c.curves {
+        for p in &cu.points {
+            assert!(p.zeta < 0.99995, "curve {} at ζ = {}", cu.id, p.zeta);
+        }
+        let p = cu.points.last().unwrap();
+        if (p.speed - top).abs() < 1e-9 * top {
+            last.push(p.wd);
+        }
+    }
+    last.sort_by(f64::total_cmp);
+    assert!(last.len() >= 12, "{last:?}");
+    for (got, want) in last.iter().zip(&vibrating) {
+        assert!(
+            rel(*got, *want) < 1e-8,
+            "{got} vs {want}: {last:?} against {vibrating:?}"
+        );
+    }
+}
+
 #[test]
 fn crossing_is_followed_by_shape_not_by_frequency() {
     let (_, model, system) = load("friswell_5_9_9");

@@ -779,8 +779,13 @@ fn solve_step(
         .modes
         .into_iter()
         // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a
-        // Campbell diagram. A growing one (static divergence) stays, at ω_d = 0.
-        .filter(|m| !(m.rigid_body || m.overdamped() && m.lambda.re < 0.0))
+        // Campbell diagram, and neither does a decaying pair at critical damping to within
+        // NEAR_CRITICAL. A growing one (static divergence) stays, at ω_d = 0.
+        .filter(|m| {
+            let decays = m.lambda.re < 0.0;
+            let critical = m.lambda.im.abs() <= NEAR_CRITICAL * m.lambda.norm();
+            !(m.rigid_body || (m.overdamped() || critical) && decays)
+        })
         .take(window)
         .collect();
     let curve = vec![None; modes.len()];
@@ -1316,6 +1321,14 @@ impl<'a> Sweep<'a> {
         Ok(())
     }
 }
+
+/// A decaying pair whose ω_d is below this fraction of |λ| = ω_n (ζ > 0.99995, log dec > 628:
+/// its amplitude falls by e⁻⁶²⁸ in one period) is damped critically as far as a Campbell
+/// diagram can tell, and takes no curve, as a real root takes none. On 5.9.5 with bearing
+/// dampers 100 times stronger (3·10⁵ N·s/m) such pairs, nearly repeated real roots, are
+/// split by 10⁻⁷ to 10⁻³ of their size (ω_n 3.3 and 9·10⁵ rad/s): numerically a complex
+/// pair, physically none, and their nearly parallel eigenvectors failed the tracking.
+const NEAR_CRITICAL: f64 = 0.01;
 
 /// Relative frequency band within which two curves whose shapes mix are veering.
 const VEER_BAND: f64 = 0.1;
