@@ -109,35 +109,37 @@ fn near_critically_damped_pairs_take_no_curve() {
         .filter(|m| !m.rigid_body && m.lambda.im.abs() > 0.01 * m.lambda.norm())
         .map(|m| m.wd)
         .collect();
-    let c = campbell(
-        &model,
-        &system,
-        &speeds(4000.0, 41),
-        &CampbellOptions::default(),
-    )
-    .unwrap();
-    assert!(
-        c.events.iter().all(|e| e.kind != EventKind::Failed),
-        "{:?}",
-        c.events
-    );
-    let mut last: Vec<f64> = Vec::new();
-    for cu in &c.curves {
-        for p in &cu.points {
-            assert!(p.zeta < 0.99995, "curve {} at ζ = {}", cu.id, p.zeta);
-        }
-        let p = cu.points.last().unwrap();
-        if (p.speed - top).abs() < 1e-9 * top {
-            last.push(p.wd);
-        }
-    }
-    last.sort_by(f64::total_cmp);
-    assert!(last.len() >= 12, "{last:?}");
-    for (got, want) in last.iter().zip(&vibrating) {
+    // The sparse solver's lowest modes include the pair at ω_n = 3.3 rad/s: it asks for two
+    // more, or the window would end between the two modes of the repeated pair at 4434 rad/s.
+    for method in [analysis::Method::Dense, analysis::Method::Sparse] {
+        let opts = CampbellOptions {
+            method,
+            ..Default::default()
+        };
+        let c = campbell(&model, &system, &speeds(4000.0, 41), &opts).unwrap();
         assert!(
-            rel(*got, *want) < 1e-8,
-            "{got} vs {want}: {last:?} against {vibrating:?}"
+            c.events.iter().all(|e| e.kind != EventKind::Failed),
+            "{method:?}: {:?}",
+            c.events
         );
+        let mut last: Vec<f64> = Vec::new();
+        for cu in &c.curves {
+            for p in &cu.points {
+                assert!(p.zeta < 0.99995, "curve {} at ζ = {}", cu.id, p.zeta);
+            }
+            let p = cu.points.last().unwrap();
+            if (p.speed - top).abs() < 1e-9 * top {
+                last.push(p.wd);
+            }
+        }
+        last.sort_by(f64::total_cmp);
+        assert!(last.len() >= 12, "{method:?}: {last:?}");
+        for (got, want) in last.iter().zip(&vibrating) {
+            assert!(
+                rel(*got, *want) < 1e-8,
+                "{method:?}: {got} vs {want}: {last:?} against {vibrating:?}"
+            );
+        }
     }
 }
 

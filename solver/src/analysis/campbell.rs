@@ -774,20 +774,35 @@ fn solve_step(
     cache: &mut SparseCache,
 ) -> Result<Step, SolveError> {
     let sm = system.at_speed(speed);
-    let r = modes_with_matrices(model, system, &sm, mode_opts, cache)?;
-    let modes: Vec<Mode> = r
-        .modes
-        .into_iter()
-        // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a
-        // Campbell diagram, and neither does a decaying pair at critical damping to within
-        // NEAR_CRITICAL. A growing one (static divergence) stays, at ω_d = 0.
-        .filter(|m| {
-            let decays = m.lambda.re < 0.0;
-            let critical = m.lambda.im.abs() <= NEAR_CRITICAL * m.lambda.norm();
-            !(m.rigid_body || (m.overdamped() || critical) && decays)
-        })
-        .take(window)
-        .collect();
+    // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a Campbell
+    // diagram, and neither does a decaying pair at critical damping to within NEAR_CRITICAL.
+    // A growing one (static divergence) stays, at ω_d = 0.
+    let vibrates = |m: &Mode| {
+        let decays = m.lambda.re < 0.0;
+        let critical = m.lambda.im.abs() <= NEAR_CRITICAL * m.lambda.norm();
+        !(m.rigid_body || (m.overdamped() || critical) && decays)
+    };
+    let mut opts = std::borrow::Cow::Borrowed(mode_opts);
+    let modes: Vec<Mode> = loop {
+        let r = modes_with_matrices(model, system, &sm, &opts, cache)?;
+        let elastic = r.modes.iter().filter(|m| !m.rigid_body).count();
+        let modes: Vec<Mode> = r.modes.into_iter().filter(|m| vibrates(m)).collect();
+        // The sparse solver's lowest modes include those that do not vibrate: ask again for
+        // as many more (a repeated pair at the top of the window would be cut in two).
+        let dropped = elastic - modes.len();
+        match opts.count {
+            Some(c)
+                if dropped > 0
+                    && modes.len() < window
+                    && elastic == c
+                    && c < window + dropped
+                    && c < system.dofs.n() =>
+            {
+                opts.to_mut().count = Some(window + dropped);
+            }
+            _ => break modes.into_iter().take(window).collect(),
+        }
+    };
     let curve = vec![None; modes.len()];
     Ok(Step {
         speed,
