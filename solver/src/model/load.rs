@@ -70,7 +70,13 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
 pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
     toml::from_str::<Document>(text).map_err(|e| {
         let offset = e.span().map(|s| s.start);
-        let msg = plain_types(e.message().trim());
+        let mut msg = plain_types(e.message().trim());
+        // TOML's bare "duplicate key": which key, and where it was set first.
+        if msg == "duplicate key"
+            && let Some(why) = offset.and_then(|o| duplicate(text, o))
+        {
+            msg = why;
+        }
         // The error names the field it is in, as the model checks do (`analysis.modes: …`);
         // an unknown key names its table (the message names the key); a syntax error, which
         // leaves no document to look in, names nothing.
@@ -82,11 +88,6 @@ pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
             Some(path) => format!("{path}: {msg}"),
             None => msg,
         };
-        if msg == "duplicate key"
-            && let Some(why) = offset.and_then(|o| duplicate(text, o))
-        {
-            msg = why;
-        }
         // A list written as one table or one table as a list: which header to write.
         match offset.and_then(|o| header_at(text, o)) {
             Some(("materials", true)) => {
