@@ -294,6 +294,23 @@ fn duplicate_keys_and_tables_say_where_the_first_is() {
         7,
         "duplicate key `od`: it is already set in this table",
     );
+    // The first rotor's `[rotors.rayleigh]` is not the second's: no line of it is named.
+    let two = "format = \"whirl/1\"\n[[rotors]]\nname = \"a\"\n[rotors.rayleigh]\nalpha = 1.0\n\
+               [[rotors]]\nname = \"b\"\nrayleigh = { alpha = 1.0 }\n[rotors.rayleigh]\n";
+    expect(
+        two,
+        9,
+        "duplicate key `rayleigh`: `rotors.rayleigh` is already defined above",
+    );
+    // A line of a multi-line array that starts with `[` is no table header.
+    let e = fails(&format!(
+        "{GOOD}[analysis]\norders = [\n  [ {{ a = 1, a = 2 }} ],\n]\n"
+    ));
+    assert!(
+        e.message
+            .contains("duplicate key `a`: it is already set in this table"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -75,9 +75,6 @@ fn friswell_5_9_1_curves_match_table_and_keep_their_labels() {
     assert!(tr.points.iter().all(|p| rel(p.wd, 650.41) < 5e-4));
 }
 
-/// A forward curve rising through a backward one (Friswell 5.9.9 to 20 000 rpm, near
-/// 635 rad/s) is followed straight through and reported as a switch; connecting by frequency
-/// order would swap the two labels after the crossing.
 /// Bearing dampers 100 times those of 5.9.5 (3·10⁵ N·s/m) leave pairs damped critically to
 /// within 1 % of their size in ω_d (ζ > 0.99995, log dec > 628), which do not vibrate: they
 /// take no Campbell curve, the sweep tracks without a failure, and its curves at 4000 rpm are
@@ -143,6 +140,9 @@ fn near_critically_damped_pairs_take_no_curve() {
     }
 }
 
+/// A forward curve rising through a backward one (Friswell 5.9.9 to 20 000 rpm, near
+/// 635 rad/s) is followed straight through and reported as a switch; connecting by frequency
+/// order would swap the two labels after the crossing.
 #[test]
 fn crossing_is_followed_by_shape_not_by_frequency() {
     let (_, model, system) = load("friswell_5_9_9");

@@ -2613,22 +2613,24 @@ pub fn each_once(v: Vec<f64>) -> Vec<f64> {
 
 fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let path = a.model.as_deref();
+    // The same bound as a model's `analysis.speed_count` and the app's sweep settings, checked
+    // before the range's own (100 000, for the response sweeps).
+    let most = whirl_solver::model::document::AnalysisSpec::MAX_SPEEDS;
+    if let Some(r) = &a.speeds
+        && let [_, _, count] = r.split(':').collect::<Vec<_>>()[..]
+        && let Ok(n) = count.trim().parse::<u128>()
+        && n > most as u128
+    {
+        return Err(user(format!(
+            "error: --speeds '{r}': a Campbell sweep takes at most {most} speeds, as a model's \
+             analysis.speed_count does (got {n})"
+        )));
+    }
     let given_speeds = a
         .speeds
         .as_deref()
         .map(|r| range_arg("--speeds", r, Quantity::Speed))
         .transpose()?;
-    // The same bound as a model's `analysis.speed_count` and the app's sweep settings.
-    let most = whirl_solver::model::document::AnalysisSpec::MAX_SPEEDS;
-    if let (Some(r), Some(speeds)) = (&a.speeds, &given_speeds)
-        && speeds.len() > most
-    {
-        return Err(user(format!(
-            "error: --speeds '{r}': a Campbell sweep takes at most {most} speeds, as a model's \
-             analysis.speed_count does (got {})",
-            speeds.len()
-        )));
-    }
     let given_modes = a
         .modes
         .as_deref()

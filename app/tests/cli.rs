@@ -368,9 +368,11 @@ fn sweep_argument_errors() {
         assert!(err.starts_with("error: "), "{args:?}: {err}");
     }
     // A sweep of more speeds than a model's analysis.speed_count may hold (2001).
-    let o = whirl(&["campbell", "--speeds", "0:4000rpm:2002"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("at most 2001 speeds"), "{}", stderr(&o));
+    for count in ["2002", "99999999999"] {
+        let o = whirl(&["campbell", "--speeds", &format!("0:4000rpm:{count}")]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(stderr(&o).contains("at most 2001 speeds"), "{}", stderr(&o));
+    }
 }
 
 #[test]

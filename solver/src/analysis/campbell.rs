@@ -782,7 +782,14 @@ fn solve_step(
         let critical = m.lambda.im.abs() <= NEAR_CRITICAL * m.lambda.norm();
         !(m.rigid_body || (m.overdamped() || critical) && decays)
     };
+    // As many more as did not vibrate at the last speed, so that a sweep solves each speed
+    // once where their number stays the same.
     let mut opts = std::borrow::Cow::Borrowed(mode_opts);
+    if let Some(c) = mode_opts.count
+        && cache.extra > 0
+    {
+        opts.to_mut().count = Some(c + cache.extra);
+    }
     let modes: Vec<Mode> = loop {
         let r = modes_with_matrices(model, system, &sm, &opts, cache)?;
         let elastic = r.modes.iter().filter(|m| !m.rigid_body).count();
@@ -790,6 +797,9 @@ fn solve_step(
         // The sparse solver's lowest modes include those that do not vibrate: ask again for
         // as many more (a repeated pair at the top of the window would be cut in two).
         let dropped = elastic - modes.len();
+        if mode_opts.count.is_some() {
+            cache.extra = dropped;
+        }
         match opts.count {
             Some(c)
                 if dropped > 0

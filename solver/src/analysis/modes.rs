@@ -236,6 +236,9 @@ pub enum SolveError {
 #[derive(Debug, Clone, Default)]
 pub struct SparseCache {
     blocks: Vec<BlockState>,
+    /// Modes a Campbell sweep asks for beyond its window, because that many of the lowest did
+    /// not vibrate at the last speed (see `campbell::solve_step`).
+    pub(crate) extra: usize,
 }
 
 #[derive(Debug, Clone, Default)]

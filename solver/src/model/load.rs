@@ -132,7 +132,14 @@ fn header_at(text: &str, offset: usize) -> Option<(&str, bool)> {
         None => (line.strip_prefix('[')?.split(']').next()?, false),
     };
     let inner = inner.trim();
-    (!inner.is_empty()).then_some((inner, list))
+    (!inner.is_empty() && key_path(inner)).then_some((inner, list))
+}
+
+/// Whether `s` reads as a header's dotted key (a line of a multi-line array that starts with
+/// `[` does not).
+fn key_path(s: &str) -> bool {
+    s.chars()
+        .all(|c| c.is_alphanumeric() || "_-. \"'".contains(c))
 }
 
 /// TOML's bare "duplicate key" with the key named and where it was set first: a `[bearings]`
@@ -142,7 +149,13 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
     let rest = &text[offset..];
     let key = match rest.chars().next()? {
         q @ ('"' | '\'') => {
-            let end = rest[1..].find(q)? + 2;
+            // A basic string's `\"` does not end it.
+            let mut escaped = false;
+            let end = rest[1..].char_indices().find_map(|(i, c)| {
+                let close = c == q && !escaped;
+                escaped = q == '"' && c == '\\' && !escaped;
+                close.then_some(i + 2)
+            })?;
             &rest[..end]
         }
         _ => {
@@ -164,7 +177,7 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
             .scan(0, |at, l| {
                 let here = *at;
                 *at += l.len();
-                Some((here, l.trim()))
+                Some((here, l.trim_start_matches('\u{feff}').trim()))
             })
             .collect::<Vec<_>>()
             .into_iter()
@@ -179,10 +192,14 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
                 .and_then(|r| r.strip_suffix(']'))
                 .map(|n| (n.trim().to_owned(), false)),
         }
+        .filter(|(n, _)| key_path(n))
     };
     if let Some((name, list)) = header_at(text, offset) {
         for (at, l) in above() {
             match header(l) {
+                // The entry of a list of tables that this table belongs to: the first one is
+                // not in it.
+                Some((n, true)) if name.starts_with(&format!("{n}.")) => break,
                 Some((n, true)) if n == name && !list => {
                     return Some(format!(
                         "duplicate key `{key}`: `[{name}]` names the list of the `[[{name}]]` \
@@ -217,7 +234,7 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
     };
     if first {
         for (at, l) in above() {
-            if l.starts_with('[') {
+            if header(l).is_some() {
                 break;
             }
             if sets(l) {
