@@ -417,7 +417,7 @@ impl Quantity {
         message
             .replace("speed range", "frequency range")
             .replace("e.g. 0:10000rpm:101", "e.g. 0:500Hz:1001")
-            .replace("100000 speeds", "100000 frequencies")
+            .replace(" speeds", " frequencies")
             .replace("speed '", "frequency '")
             .replace("e.g. 4000rpm", "e.g. 500Hz")
     }
@@ -432,10 +432,14 @@ fn speed_arg(flag: &str, s: &str, what: Quantity) -> Result<f64, Failure> {
     Ok(w)
 }
 
-/// A range `start:stop:count` given to `flag`, in rad/s, every point within `what`'s rule.
-fn range_arg(flag: &str, s: &str, what: Quantity) -> Result<Vec<f64>, Failure> {
-    let range =
-        parse_speed_range(s).map_err(|e| user(format!("error: {flag}: {}", what.reword(&e))))?;
+/// Most points of a response sweep's range (`--speeds`, `--freqs`).
+const MAX_RANGE: usize = 100_000;
+
+/// A range `start:stop:count` (at most `most` points) given to `flag`, in rad/s, every point
+/// within `what`'s rule.
+fn range_arg(flag: &str, s: &str, what: Quantity, most: usize) -> Result<Vec<f64>, Failure> {
+    let range = parse_speed_range(s, most)
+        .map_err(|e| user(format!("error: {flag}: {}", what.reword(&e))))?;
     for w in [range[0], range[range.len() - 1]] {
         what.check(w)
             .map_err(|why| user(format!("error: {flag} '{s}': {why}")))?;
@@ -1054,7 +1058,7 @@ fn unbalance(a: &UnbalanceArgs) -> Result<String, Failure> {
     let given = a
         .speeds
         .as_deref()
-        .map(|r| range_arg("--speeds", r, Quantity::Speed))
+        .map(|r| range_arg("--speeds", r, Quantity::Speed, MAX_RANGE))
         .transpose()?;
     let (model, system) = load(Some(&a.model))?;
     let speeds = given.unwrap_or_else(|| {
@@ -1156,7 +1160,7 @@ fn unstable_within(model: &FeModel, system: &System, speeds: &[f64]) -> Vec<(f64
 fn frf(a: &FrfArgs) -> Result<String, Failure> {
     let (model, system) = load(Some(&a.model))?;
     let speed = speed_arg("--speed", &a.speed, Quantity::Speed)?;
-    let freqs = range_arg("--freqs", &a.freqs, Quantity::Frequency)?;
+    let freqs = range_arg("--freqs", &a.freqs, Quantity::Frequency, MAX_RANGE)?;
     let opts = parse_response_method(&a.out.method, &a.out.modes)?;
     let input = parse_probe(&model, &system, "--input", &a.input)?;
     let unit = SpeedUnit::parse(&a.unit)
@@ -1214,7 +1218,7 @@ fn harmonic(a: &HarmonicArgs) -> Result<String, Failure> {
     let given = a
         .speeds
         .as_deref()
-        .map(|r| range_arg("--speeds", r, Quantity::PositiveSpeed))
+        .map(|r| range_arg("--speeds", r, Quantity::PositiveSpeed, MAX_RANGE))
         .transpose()?;
     let (model, system) = load(Some(&a.model))?;
     let speeds = given.unwrap_or_else(|| match model.analysis.speed_range {
@@ -2509,9 +2513,8 @@ struct CampbellArgs {
     /// Model file (whirl/1 TOML); the built-in Friswell 5.9.1 rotor when omitted.
     model: Option<PathBuf>,
     /// Speed range start:stop:count, e.g. 0:10000rpm:101, 0 to 1e7 rad/s, 2 to 2001 speeds
-    /// (default: a Nastran
-    /// deck's CAMPBLL speeds, else the model's `analysis.speed_range` and `speed_count` (101
-    /// speeds unless it says), else 0:10000rpm:101). For a rotor turning the other way, reverse
+    /// (default: a Nastran deck's CAMPBLL speeds, else the model's `analysis.speed_range` and
+    /// `speed_count` (101 speeds unless it says), else 0:10000rpm:101). For a rotor turning the other way, reverse
     /// its axis in the model: a sweep through zero would swap forward and backward whirl
     /// mid-curve.
     #[arg(long, allow_hyphen_values = true)]
@@ -2613,23 +2616,12 @@ pub fn each_once(v: Vec<f64>) -> Vec<f64> {
 
 fn campbell(a: &CampbellArgs) -> Result<String, Failure> {
     let path = a.model.as_deref();
-    // The same bound as a model's `analysis.speed_count` and the app's sweep settings, checked
-    // before the range's own (100 000, for the response sweeps).
+    // The same bound as a model's `analysis.speed_count` and the app's sweep settings.
     let most = whirl_solver::model::document::AnalysisSpec::MAX_SPEEDS;
-    if let Some(r) = &a.speeds
-        && let [_, _, count] = r.split(':').collect::<Vec<_>>()[..]
-        && let Ok(n) = count.trim().parse::<u128>()
-        && n > most as u128
-    {
-        return Err(user(format!(
-            "error: --speeds '{r}': a Campbell sweep takes at most {most} speeds, as a model's \
-             analysis.speed_count does (got {n})"
-        )));
-    }
     let given_speeds = a
         .speeds
         .as_deref()
-        .map(|r| range_arg("--speeds", r, Quantity::Speed))
+        .map(|r| range_arg("--speeds", r, Quantity::Speed, most))
         .transpose()?;
     let given_modes = a
         .modes

@@ -111,8 +111,8 @@ pub fn even_speeds(start: f64, stop: f64, count: usize) -> Vec<f64> {
 }
 
 /// Parses a speed range `start:stop:count`, e.g. `0:10000rpm:101` (the unit of `stop` applies
-/// to a bare `start`), into `count` equally spaced speeds in rad/s.
-pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
+/// to a bare `start`), into `count` (2 to `most`) equally spaced speeds in rad/s.
+pub fn parse_speed_range(s: &str, most: usize) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() != 3 {
         return Err(format!(
@@ -139,8 +139,8 @@ pub fn parse_speed_range(s: &str) -> Result<Vec<f64>, String> {
     if count < 2 {
         return Err(format!("speed range '{s}': count must be at least 2"));
     }
-    if count > 100_000 {
-        return Err(format!("speed range '{s}': at most 100000 speeds"));
+    if count > most {
+        return Err(format!("speed range '{s}': at most {most} speeds"));
     }
     if stop <= start {
         return Err(format!("speed range '{s}': stop must be above start"));

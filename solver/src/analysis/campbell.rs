@@ -775,12 +775,11 @@ fn solve_step(
 ) -> Result<Step, SolveError> {
     let sm = system.at_speed(speed);
     // An overdamped root that decays (a real λ < 0) does not vibrate: no curve of a Campbell
-    // diagram, and neither does a decaying pair at critical damping to within NEAR_CRITICAL.
-    // A growing one (static divergence) stays, at ω_d = 0.
+    // diagram, and neither does a decaying pair at critical damping to within NEAR_CRITICAL
+    // (a real root is one to rounding). A growing one (static divergence) stays, at ω_d = 0.
     let vibrates = |m: &Mode| {
-        let decays = m.lambda.re < 0.0;
         let critical = m.lambda.im.abs() <= NEAR_CRITICAL * m.lambda.norm();
-        !(m.rigid_body || (m.overdamped() || critical) && decays)
+        !(m.rigid_body || critical && m.lambda.re < 0.0)
     };
     // As many more as did not vibrate at the last speed, so that a sweep solves each speed
     // once where their number stays the same.

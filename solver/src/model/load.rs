@@ -126,7 +126,12 @@ const LISTS: [&str; 7] = [
 fn header_at(text: &str, offset: usize) -> Option<(&str, bool)> {
     let offset = floor_char_boundary(text, offset.min(text.len()));
     let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[start..].lines().next()?.trim();
+    header(text[start..].lines().next()?)
+}
+
+/// The name in a `[[name]]` (true) or `[name]` (false) header line.
+fn header(line: &str) -> Option<(&str, bool)> {
+    let line = line.trim_start_matches('\u{feff}').trim();
     let (inner, list) = match line.strip_prefix("[[") {
         Some(rest) => (rest.split("]]").next()?, true),
         None => (line.strip_prefix('[')?.split(']').next()?, false),
@@ -182,17 +187,6 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
             .collect::<Vec<_>>()
             .into_iter()
             .rev()
-    };
-    let header = |l: &str| {
-        let l = l.split('#').next().unwrap_or("").trim();
-        match l.strip_prefix("[[") {
-            Some(r) => r.strip_suffix("]]").map(|n| (n.trim().to_owned(), true)),
-            None => l
-                .strip_prefix('[')
-                .and_then(|r| r.strip_suffix(']'))
-                .map(|n| (n.trim().to_owned(), false)),
-        }
-        .filter(|(n, _)| key_path(n))
     };
     if let Some((name, list)) = header_at(text, offset) {
         for (at, l) in above() {
