@@ -256,9 +256,10 @@ fn wrong_types_name_their_field() {
     assert_eq!(e.message, "missing field `format`", "{e}");
     // One table where a list belongs.
     let e = fails("format = \"whirl/1\"\n[rotors]\nname = \"r\"\n");
-    assert!(
-        e.message
-            .ends_with("(`rotors` is a list of tables: write `[[rotors]]`)"),
+    assert_eq!(
+        e.message,
+        "rotors: `[rotors]` is one table, but `rotors` is a list of tables: write `[[rotors]]` \
+         for every entry",
         "{e}"
     );
     // Syntax errors have no document to name a field in.
@@ -287,7 +288,15 @@ fn duplicate_keys_and_tables_say_where_the_first_is() {
     expect(
         &format!("{GOOD}[analysis]\nmodes = 4\n[analysis]\nthreshold = 0.8\n"),
         22,
-        "duplicate key `analysis`: the table `[analysis]` is already on line 20",
+        "duplicate key `analysis`: the table `[analysis]` is already on line 20; write its keys \
+         under one header",
+    );
+    // A first entry written `[bearings]`, the next `[[bearings]]`.
+    expect(
+        &GOOD.replacen("[[bearings]]", "[bearings]", 1),
+        15,
+        "duplicate key `bearings`: the table `[bearings]` is already on line 10; `bearings` is \
+         a list of tables: write `[[bearings]]` for every entry",
     );
     expect(
         &GOOD.replace("width = 0.05 }", "width = 0.05, od = 0.4 }"),
@@ -514,7 +523,20 @@ fn analysis_settings_are_checked() {
     expect(
         &format!("{GOOD}[[analysis]]\nmodes = 6\n"),
         20,
-        "(`[[analysis]]` starts an entry of a list; `analysis` is one table: write `[analysis]`)",
+        "bad.toml:20:1: analysis: `[[analysis]]` starts an entry of a list, but `analysis` is \
+         one table: write `[analysis]`",
+    );
+    expect(
+        &format!("{GOOD}[[stator]]\nname = \"casing\"\n"),
+        20,
+        "bad.toml:20:1: stator: `[[stator]]` starts an entry of a list, but `stator` is one \
+         table: write `[stator]`",
+    );
+    expect(
+        &format!("{GOOD}[[materials]]\nname = \"alloy\"\n"),
+        20,
+        "bad.toml:20:1: materials: `[[materials]]` starts a list, but `materials` is one table \
+         of named materials: write `[materials.NAME]`",
     );
 
     let text = with(

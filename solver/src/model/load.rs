@@ -84,26 +84,49 @@ pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
         let path = offset
             .filter(|_| !msg.starts_with("missing field `format`"))
             .and_then(|o| path_at(text, o));
-        let mut msg = match path {
-            Some(path) => format!("{path}: {msg}"),
-            None => msg,
-        };
-        // A list written as one table or one table as a list: which header to write.
-        match offset.and_then(|o| header_at(text, o)) {
-            Some(("materials", true)) => {
-                msg += " (`materials` is one table of named materials: write `[materials.NAME]`)";
-            }
-            Some((name, true)) if SINGLE_TABLES.contains(&name) => {
-                msg += &format!(
-                    " (`[[{name}]]` starts an entry of a list; `{name}` is one table: write \
-                     `[{name}]`)"
-                );
-            }
+        // A list written as one table or one table as a list: which header to write, in place
+        // of serde's type complaint (`invalid type: table, expected an array`), which names
+        // neither.
+        let hint = match offset.and_then(|o| header_at(text, o)) {
+            Some(("materials", true)) => Some((
+                "materials",
+                "`[[materials]]` starts a list, but `materials` is one table of named \
+                 materials: write `[materials.NAME]`"
+                    .to_string(),
+            )),
+            Some((name, true)) if SINGLE_TABLES.contains(&name) => Some((
+                name,
+                format!(
+                    "`[[{name}]]` starts an entry of a list, but `{name}` is one table: write \
+                     `[{name}]`"
+                ),
+            )),
             Some((name, false)) if LISTS.contains(&name) && msg.contains("invalid type: table") => {
-                msg += &format!(" (`{name}` is a list of tables: write `[[{name}]]`)");
+                Some((
+                    name,
+                    format!(
+                        "`[{name}]` is one table, but `{name}` is a list of tables: write \
+                         `[[{name}]]` for every entry"
+                    ),
+                ))
             }
-            _ => {}
-        }
+            _ => None,
+        };
+        let msg = match (hint, path) {
+            (Some((name, hint)), _) if msg.starts_with("invalid type") => {
+                format!("{name}: {hint}")
+            }
+            (hint, path) => {
+                let msg = match path {
+                    Some(path) => format!("{path}: {msg}"),
+                    None => msg,
+                };
+                match hint {
+                    Some((_, hint)) => format!("{msg} ({hint})"),
+                    None => msg,
+                }
+            }
+        };
         LoadError::at(file, text, offset, msg)
     })
 }
@@ -205,10 +228,15 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
                     return Some(format!(
                         "duplicate key `{key}`: the table `[{name}]` is already on line {}{}",
                         line_of(at),
-                        if list {
-                            ""
+                        if !list {
+                            "; write its keys under one header".to_string()
+                        } else if LISTS.contains(&name) {
+                            format!(
+                                "; `{name}` is a list of tables: write `[[{name}]]` for every \
+                                 entry"
+                            )
                         } else {
-                            "; write its keys under one header"
+                            String::new()
                         }
                     ));
                 }
