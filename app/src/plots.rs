@@ -809,6 +809,23 @@ impl Labels {
         self.area.contains_rect(r) && !self.taken.iter().any(|t| t.intersects(r))
     }
 
+    /// A place for a label of `size` at the right end of a group of horizontal lines ending
+    /// at `top` and `bottom` (screen coordinates): right-aligned just above the top line, else
+    /// just below the bottom one, else the same one or two label widths further left.
+    fn place_line_label(&mut self, top: Pos2, bottom: Pos2, size: egui::Vec2) -> Option<Rect> {
+        let at = (0..3)
+            .flat_map(|k| {
+                let right = top.x.max(bottom.x) - 4.0 - k as f32 * (size.x + 10.0);
+                [
+                    Rect::from_min_size(pos2(right - size.x, top.y - 2.0 - size.y), size),
+                    Rect::from_min_size(pos2(right - size.x, bottom.y + 3.0), size),
+                ]
+            })
+            .find(|&r| self.free(r))?;
+        self.taken.push(at);
+        Some(at)
+    }
+
     /// A place for a label of `size` next to a marker at `pt`: above right, above left, below
     /// right or below left of it, else up to `rows − 1` rows further up or down. Returns the
     /// place taken and whether it lies off the marker (and so needs a leader line); None when
@@ -2134,6 +2151,49 @@ impl UcsSeries<'_> {
 /// against speed laid over it (a constant bearing a vertical line, a tabled one its curve):
 /// where a bearing's curve crosses a critical-speed line lies that critical speed of the real
 /// machine, as far as the bearings are alike. Hover for values.
+/// "1st", "2nd", "3rd", "4th", …, "11th", "12th", "13th", …, "21st".
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// Labels for the right ends `ends` of a series' critical-speed lines, given as (rank from 0,
+/// end point): each line its rank ("3rd"), and lines whose ends lie less than `gap` apart
+/// one label for all of them ("1st, 2nd": an isotropic shaft's pair, which the bearings split
+/// by little), with the lowest rank's index and the topmost and bottommost of those ends.
+fn rank_labels(ends: &[(usize, Pos2)], gap: f32) -> Vec<(String, usize, Pos2, Pos2)> {
+    let mut sorted = ends.to_vec();
+    sorted.sort_by(|a, b| b.1.y.total_cmp(&a.1.y).then(a.0.cmp(&b.0)));
+    let mut groups: Vec<Vec<(usize, Pos2)>> = Vec::new();
+    for e in sorted {
+        match groups.last_mut() {
+            Some(g) if g.last().is_some_and(|l| l.1.y - e.1.y < gap) => g.push(e),
+            _ => groups.push(vec![e]),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|mut g| {
+            g.sort_by_key(|e| e.0);
+            let top = g.iter().map(|e| e.1).min_by(|a, b| a.y.total_cmp(&b.y));
+            let bottom = g.iter().map(|e| e.1).max_by(|a, b| a.y.total_cmp(&b.y));
+            let text: Vec<String> = g.iter().map(|e| ordinal(e.0 + 1)).collect();
+            (
+                text.join(", "),
+                g[0].0,
+                top.unwrap_or(g[0].1),
+                bottom.unwrap_or(g[0].1),
+            )
+        })
+        .collect()
+}
+
 pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
     let Some(map) = ex
@@ -2163,10 +2223,13 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         .copied()
         .fold(0.0, f64::max)
         .max(1e-9);
+    // Headroom above the highest line for its rank label (20 px).
+    let area = plot_area(rect);
+    let room = (area.height() / (area.height() - 20.0).max(1.0)).clamp(1.05, 2.0) as f64;
     let ax = Axes {
-        rect: plot_area(rect),
+        rect: area,
         x: (k0, k1.max(k0 + 1e-9)),
-        y: (0.0, unit.from_rad_s(1.05 * top)),
+        y: (0.0, unit.from_rad_s(room * top)),
     };
     let decades: Vec<(f64, String)> = (k0.ceil() as i32..=k1.floor() as i32)
         .map(|e| (e as f64, format!("1e{e}")))
@@ -2181,7 +2244,7 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     );
     let p = ui.painter_at(ax.rect);
     // The sweep's top speed, for scale, where it lies inside.
-    if let Some(&t) = ex.settings.speeds.last().filter(|&&t| t < 1.05 * top) {
+    if let Some(&t) = ex.settings.speeds.last().filter(|&&t| t < room * top) {
         let y = ax.to_screen(k0, unit.from_rad_s(t)).y;
         p.extend(Shape::dashed_line(
             &[pos2(ax.rect.left(), y), pos2(ax.rect.right(), y)],
@@ -2227,7 +2290,12 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
             shade: shades[0].map(|(r, g, b)| Color32::from_rgb(r, g, b)),
         }]
     };
+    // Each line's rank at its right end (lines ending close together share a label), placed
+    // clear of the others' labels.
+    let mut room = Labels::new(ax.rect.shrink(2.0));
+    let font = FontId::proportional(11.0);
     for sr in &series {
+        let mut ends = Vec::new();
         for r in 0..sr.ranks() {
             let pts: Vec<Pos2> = map
                 .stiffness
@@ -2235,7 +2303,19 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
                 .zip(sr.table)
                 .filter_map(|(&k, cs)| cs.get(r).map(|&w| ax.to_screen(lg(k), unit.from_rad_s(w))))
                 .collect();
+            if let Some(&end) = pts.last() {
+                ends.push((r, end));
+            }
             p.add(Shape::line(pts, Stroke::new(2.0, sr.shade[r % 4])));
+        }
+        // Lines closer than a label's height share it, so that a label never lies across
+        // another line.
+        for (text, r, top, bottom) in rank_labels(&ends, 16.0) {
+            let color = sr.shade[r % 4];
+            let galley = p.layout_no_wrap(text, font.clone(), color);
+            if let Some(at) = room.place_line_label(top, bottom, galley.size()) {
+                p.galley(at.min, galley, color);
+            }
         }
     }
     // Where a series' critical speed lies at stiffness k (log-linear between the map's
@@ -2711,6 +2791,53 @@ mod tests {
                 assert!(!a.intersects(*m), "label {a:?} covers a marker {m:?}");
             }
         }
+    }
+
+    #[test]
+    fn ordinals() {
+        let got: Vec<String> = [1, 2, 3, 4, 11, 12, 13, 21, 22, 23, 101, 111]
+            .into_iter()
+            .map(ordinal)
+            .collect();
+        assert_eq!(
+            got,
+            [
+                "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "23rd",
+                "101st", "111th"
+            ]
+        );
+    }
+
+    /// The UCS lines' rank labels: lines ending closer than a label's height share one label,
+    /// which sits just above the topmost of them; a label with no room above its line (under
+    /// another shaft's label) goes just below it, and else further left.
+    #[test]
+    fn ucs_rank_labels_share_close_lines_and_clear_each_other() {
+        let end = |r: usize, y: f32| (r, pos2(760.0, y));
+        // 5.9.1's map: an isotropic pair 2 px apart, two lines 25 px apart near the top.
+        let ends = [end(0, 352.0), end(1, 350.0), end(2, 80.0), end(3, 55.0)];
+        let labels = rank_labels(&ends, 16.0);
+        let texts: Vec<(&str, usize)> = labels.iter().map(|l| (l.0.as_str(), l.1)).collect();
+        assert_eq!(texts, [("1st, 2nd", 0), ("3rd", 2), ("4th", 3)]);
+        assert_eq!((labels[0].2.y, labels[0].3.y), (350.0, 352.0));
+        let size = vec2(40.0, 13.0);
+        let mut room = Labels::new(Rect::from_min_max(pos2(72.0, 38.0), pos2(772.0, 450.0)));
+        let at: Vec<Rect> = labels
+            .iter()
+            .map(|l| room.place_line_label(l.2, l.3, size).expect("room"))
+            .collect();
+        for (a, l) in at.iter().zip(&labels) {
+            assert_eq!(a.right(), 756.0, "{a:?}");
+            assert_eq!(a.bottom(), l.2.y - 2.0, "above its line: {a:?}");
+        }
+        // Another shaft's line ending 4 px below the 1st's: its label goes below its line.
+        let other = rank_labels(&[end(0, 354.0)], 16.0);
+        let below = room.place_line_label(other[0].2, other[0].3, size).unwrap();
+        assert_eq!(below.top(), 357.0, "{below:?}");
+        assert!(at.iter().all(|a| !a.intersects(below)));
+        // With no room left at the right end, one label width further left.
+        let again = room.place_line_label(other[0].2, other[0].3, size).unwrap();
+        assert_eq!(again.right(), 756.0 - 50.0, "{again:?}");
     }
 
     /// The legend goes to the corner with the fewest curve points, and keeps off labels and
