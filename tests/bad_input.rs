@@ -311,6 +311,35 @@ fn duplicate_keys_and_tables_say_where_the_first_is() {
         9,
         "duplicate key `rayleigh`: `rotors.rayleigh` is already defined above",
     );
+    // The text of a multi-line string holds no key and no header: the first `title` is on
+    // line 2, not the line of the string that reads like one, and the string's `[rotors]`
+    // does not end the search.
+    for inner in ["title = \"in the text\"\n", "[rotors]\ntitle = 'x'\n"] {
+        for quote in ["\"\"\"", "'''"] {
+            let text = GOOD.replacen(
+                "\n",
+                &format!("\ntitle = {quote}\n{inner}{quote} # \"\"\"\ntitle = \"again\"\n"),
+                1,
+            );
+            let line = 4 + inner.lines().count();
+            expect(
+                &text,
+                line,
+                "duplicate key `title`: it is already set in this table, on line 2",
+            );
+        }
+    }
+    // A basic string's escaped delimiter does not end it.
+    let text = GOOD.replacen(
+        "\n",
+        "\ntitle = \"\"\"a \\\"\"\" \ntitle = 'b'\n\"\"\"\ntitle = \"again\"\n",
+        1,
+    );
+    expect(
+        &text,
+        5,
+        "duplicate key `title`: it is already set in this table, on line 2",
+    );
     // A line of a multi-line array that starts with `[` is no table header.
     let e = fails(&format!(
         "{GOOD}[analysis]\norders = [\n  [ {{ a = 1, a = 2 }} ],\n]\n"

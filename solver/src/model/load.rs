@@ -66,6 +66,66 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
+/// For each line of `text`, whether it starts inside a multi-line string (`"""` or `'''`).
+/// Comments and one-line strings are skipped, so that a quote inside them opens nothing.
+fn string_lines(text: &str) -> Vec<bool> {
+    // The end of a string closed by `close` in `rest` (after the delimiter), if on this line: a
+    // basic string's delimiter preceded by an odd run of backslashes is escaped.
+    fn end(rest: &str, close: &str) -> Option<usize> {
+        let basic = close.starts_with('"');
+        let mut from = 0;
+        while let Some(i) = rest[from..].find(close).map(|i| i + from) {
+            let escapes = rest[..i].bytes().rev().take_while(|&b| b == b'\\').count();
+            if !basic || escapes % 2 == 0 {
+                return Some(i + close.len());
+            }
+            from = i + 1;
+        }
+        None
+    }
+    let mut out = Vec::new();
+    let mut open: Option<&str> = None;
+    for line in text.split_inclusive('\n') {
+        out.push(open.is_some());
+        let mut rest = line;
+        loop {
+            if let Some(close) = open {
+                match end(rest, close) {
+                    Some(i) => {
+                        rest = &rest[i..];
+                        open = None;
+                    }
+                    None => break,
+                }
+            } else {
+                let Some(i) = rest.find(['#', '"', '\'']) else {
+                    break;
+                };
+                let r = &rest[i..];
+                if r.starts_with('#') {
+                    break;
+                }
+                let delim = if r.starts_with("\"\"\"") || r.starts_with("'''") {
+                    &r[..3]
+                } else {
+                    &r[..1]
+                };
+                let after = &r[delim.len()..];
+                if delim.len() == 3 {
+                    open = Some(delim);
+                    rest = after;
+                } else {
+                    match end(after.trim_end_matches(['\n', '\r']), delim) {
+                        Some(j) => rest = &after[j..],
+                        None => break,
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Parses a model document. `file` is only used in messages.
 pub fn parse_document(text: &str, file: &str) -> Result<Document, LoadError> {
     toml::from_str::<Document>(text).map_err(|e| {
@@ -198,15 +258,19 @@ fn duplicate(text: &str, offset: usize) -> Option<String> {
     }
     let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
     let line_of = |at: usize| text[..at].matches('\n').count() + 1;
-    // The lines above this one, nearest first, with their offsets.
+    // The lines above this one, nearest first, with their offsets; none that starts inside a
+    // multi-line string (its text is neither a key nor a header).
     let above = || {
         text[..start]
             .split_inclusive('\n')
-            .scan(0, |at, l| {
+            .zip(string_lines(&text[..start]))
+            .scan(0, |at, (l, quoted)| {
                 let here = *at;
                 *at += l.len();
-                Some((here, l.trim_start_matches('\u{feff}').trim()))
+                Some((here, l.trim_start_matches('\u{feff}').trim(), quoted))
             })
+            .filter(|l| !l.2)
+            .map(|(at, l, _)| (at, l))
             .collect::<Vec<_>>()
             .into_iter()
             .rev()
