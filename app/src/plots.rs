@@ -2146,11 +2146,6 @@ impl UcsSeries<'_> {
     }
 }
 
-/// The undamped critical speed map: the lowest lateral 1X critical speeds against a common
-/// isotropic bearing stiffness (log axis, decades), with each bearing's direct stiffnesses
-/// against speed laid over it (a constant bearing a vertical line, a tabled one its curve):
-/// where a bearing's curve crosses a critical-speed line lies that critical speed of the real
-/// machine, as far as the bearings are alike. Hover for values.
 /// "1st", "2nd", "3rd", "4th", …, "11th", "12th", "13th", …, "21st".
 fn ordinal(n: usize) -> String {
     let suffix = match (n % 10, n % 100) {
@@ -2194,6 +2189,12 @@ fn rank_labels(ends: &[(usize, Pos2)], gap: f32) -> Vec<(String, usize, Pos2, Po
         .collect()
 }
 
+/// The undamped critical speed map: the lowest lateral 1X critical speeds against a common
+/// isotropic bearing stiffness (log axis, decades), with each bearing's direct stiffnesses
+/// against speed laid over it (a constant bearing a vertical line, a tabled one its curve):
+/// where a bearing's curve crosses a critical-speed line lies that critical speed of the real
+/// machine, as far as the bearings are alike. Each line carries its rank at its right end.
+/// Hover for values.
 pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     let (rect, response) = ui.allocate_exact_size(fill_size(ui), Sense::hover());
     let Some(map) = ex
@@ -2225,11 +2226,11 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         .max(1e-9);
     // Headroom above the highest line for its rank label (20 px).
     let area = plot_area(rect);
-    let room = (area.height() / (area.height() - 20.0).max(1.0)).clamp(1.05, 2.0) as f64;
+    let headroom = (area.height() / (area.height() - 20.0).max(1.0)).clamp(1.05, 2.0) as f64;
     let ax = Axes {
         rect: area,
         x: (k0, k1.max(k0 + 1e-9)),
-        y: (0.0, unit.from_rad_s(room * top)),
+        y: (0.0, unit.from_rad_s(headroom * top)),
     };
     let decades: Vec<(f64, String)> = (k0.ceil() as i32..=k1.floor() as i32)
         .map(|e| (e as f64, format!("1e{e}")))
@@ -2244,7 +2245,7 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     );
     let p = ui.painter_at(ax.rect);
     // The sweep's top speed, for scale, where it lies inside.
-    if let Some(&t) = ex.settings.speeds.last().filter(|&&t| t < room * top) {
+    if let Some(&t) = ex.settings.speeds.last().filter(|&&t| t < headroom * top) {
         let y = ax.to_screen(k0, unit.from_rad_s(t)).y;
         p.extend(Shape::dashed_line(
             &[pos2(ax.rect.left(), y), pos2(ax.rect.right(), y)],
@@ -2292,7 +2293,7 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
     };
     // Each line's rank at its right end (lines ending close together share a label), placed
     // clear of the others' labels.
-    let mut room = Labels::new(ax.rect.shrink(2.0));
+    let mut rank_room = Labels::new(ax.rect.shrink(2.0));
     let font = FontId::proportional(11.0);
     for sr in &series {
         let mut ends = Vec::new();
@@ -2313,7 +2314,7 @@ pub fn ucs(ui: &mut Ui, ex: &crate::worker::Extras, unit: SpeedUnit) {
         for (text, r, top, bottom) in rank_labels(&ends, 16.0) {
             let color = sr.shade[r % 4];
             let galley = p.layout_no_wrap(text, font.clone(), color);
-            if let Some(at) = room.place_line_label(top, bottom, galley.size()) {
+            if let Some(at) = rank_room.place_line_label(top, bottom, galley.size()) {
                 p.galley(at.min, galley, color);
             }
         }
