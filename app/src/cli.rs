@@ -2514,9 +2514,9 @@ struct CampbellArgs {
     model: Option<PathBuf>,
     /// Speed range start:stop:count, e.g. 0:10000rpm:101, 0 to 1e7 rad/s, 2 to 2001 speeds
     /// (default: a Nastran deck's CAMPBLL speeds, else the model's `analysis.speed_range` and
-    /// `speed_count` (101 speeds unless it says), else 0:10000rpm:101). For a rotor turning the other way, reverse
-    /// its axis in the model: a sweep through zero would swap forward and backward whirl
-    /// mid-curve.
+    /// `speed_count` (101 speeds unless it says), else 0:10000rpm:101). For a rotor turning the
+    /// other way, reverse its axis in the model: a sweep through zero would swap forward and
+    /// backward whirl mid-curve.
     #[arg(long, allow_hyphen_values = true)]
     speeds: Option<String>,
     /// Number of curves tracked (lowest modes, and the partner of a repeated eigenvalue
